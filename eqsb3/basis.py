@@ -1,0 +1,252 @@
+"""Pure math of Extended Q-learning: basis functions, Boltzmann, similarity and the merge.
+
+Nothing here knows SB3 or torch: every function takes and returns numpy arrays, so the
+equations can be checked against hand computations. Equation numbers refer to
+Enokida et al., "Extended Q-Learning: Reinforcement Learning Using Self-Organized State
+Space" (RoboCup 2000), read as ``shared/paper/READING.md`` says.
+
+Shapes: ``B`` observations of dimension ``d``, ``N`` basis functions, ``K`` actions.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+WeightRule = Literal["paper", "preserve"]
+WEIGHT_RULES: tuple[str, ...] = ("paper", "preserve")
+
+
+# ----------------------------------------------------------------------------- layout
+def grid_edges(low: np.ndarray, high: np.ndarray, grid: tuple[int, ...]) -> list[np.ndarray]:
+    """Cell edges of a regular grid over the box ``[low, high]``, one array per axis.
+
+    :param low: lower bounds, shape (d,)
+    :param high: upper bounds, shape (d,)
+    :param grid: number of cells per axis, length d
+    :return: ``d`` arrays of ``grid[i] + 1`` increasing edges; the first is ``low[i]`` and the
+        last ``high[i]`` exactly
+    """
+    low = np.asarray(low, dtype=np.float64)
+    high = np.asarray(high, dtype=np.float64)
+    if len(grid) != low.shape[0]:
+        raise ValueError(f"grid {tuple(grid)} has {len(grid)} axes, the observation space has {low.shape[0]}")
+    if any(int(g) < 1 for g in grid):
+        raise ValueError(f"grid {tuple(grid)} must have at least one cell per axis")
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+        raise ValueError("a grid needs finite observation bounds; pass explicit centers/covariances instead")
+    edges = []
+    for i, g in enumerate(grid):
+        e = np.linspace(low[i], high[i], int(g) + 1)
+        e[0], e[-1] = low[i], high[i]
+        edges.append(e)
+    return edges
+
+
+def grid_cells(
+    low: np.ndarray, high: np.ndarray, grid: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cells of a regular grid, in C order (the last axis varies fastest).
+
+    :return: ``(cell_low, cell_high, centers)``, each of shape (N, d) with ``N = prod(grid)``;
+        centres are the cell midpoints. Neighbouring cells share their edge to the last bit.
+    """
+    edges = grid_edges(low, high, grid)
+    lows = np.stack(np.meshgrid(*[e[:-1] for e in edges], indexing="ij"), axis=-1).reshape(-1, len(grid))
+    highs = np.stack(np.meshgrid(*[e[1:] for e in edges], indexing="ij"), axis=-1).reshape(-1, len(grid))
+    return lows, highs, 0.5 * (lows + highs)
+
+
+# ------------------------------------------------------------------------- activations
+def rectangular_activations(
+    x: np.ndarray, cell_low: np.ndarray, cell_high: np.ndarray, space_high: np.ndarray
+) -> np.ndarray:
+    """Rectangular basis functions (eq. 4) on half-open cells ``[low, high)``.
+
+    A cell whose upper edge is the observation space's upper bound also holds that bound, so
+    cells that tile the space put every point of it in exactly one cell: EQ-learning is then
+    exactly tabular Q-learning.
+
+    :param x: observations, shape (B, d)
+    :param cell_low: lower cell edges, shape (N, d)
+    :param cell_high: upper cell edges, shape (N, d)
+    :param space_high: the observation space's upper bound, shape (d,)
+    :return: activations in {0, 1}, shape (B, N)
+    """
+    x = x[:, None, :]
+    inside = (x >= cell_low) & ((x < cell_high) | ((x == cell_high) & (cell_high >= space_high)))  # eq. 4
+    return inside.all(axis=-1).astype(np.float64)
+
+
+def mahalanobis_sq(x: np.ndarray, centers: np.ndarray, precisions: np.ndarray) -> np.ndarray:
+    """Squared Mahalanobis distances ``d_n^2(x)`` (eq. 15) of every x to every centre.
+
+    :param x: points, shape (B, d)
+    :param centers: ``mu_n``, shape (N, d)
+    :param precisions: ``Sigma_n^-1``, shape (N, d, d)
+    :return: shape (B, N)
+    """
+    diff = x[:, None, :] - centers[None, :, :]
+    return np.einsum("bni,nij,bnj->bn", diff, precisions, diff)  # eq. 15
+
+
+def gaussian_activations(d2: np.ndarray) -> np.ndarray:
+    """Gaussian basis functions (eq. 5) from squared Mahalanobis distances, shape (B, N)."""
+    return np.exp(-0.5 * d2)  # eq. 5
+
+
+def normalized_gaussian_activations(d2: np.ndarray) -> np.ndarray:
+    """``B_m(x) / sum_j B_j(x)`` of eq. 10 for Gaussians, computed in the log domain.
+
+    This is a softmax of ``-d2 / 2`` over the basis functions: equal to the ratio wherever
+    that ratio is representable, and still defined far from every centre, where each
+    ``B_j(x)`` underflows to 0. There the functions nearest to x (in their own Mahalanobis
+    metric) share the whole step instead of a 0/0.
+
+    :param d2: squared Mahalanobis distances, shape (B, N)
+    :return: shape (B, N), each row sums to 1
+    """
+    z = -0.5 * d2
+    z = np.exp(z - z.max(axis=1, keepdims=True))
+    return z / z.sum(axis=1, keepdims=True)  # eq. 10
+
+
+def normalize_activations(b: np.ndarray) -> np.ndarray:
+    """``B_m(x) / sum_j B_j(x)`` (eq. 10) for activations that may all be 0.
+
+    A row whose activations sum to 0 (a point outside every rectangular cell) stays 0:
+    nothing is updated there and its utility is 0 for every action.
+
+    :param b: activations, shape (B, N)
+    :return: shape (B, N)
+    """
+    total = b.sum(axis=1, keepdims=True)
+    return np.divide(b, total, out=np.zeros_like(b), where=total > 0)  # eq. 10
+
+
+# ------------------------------------------------------------------- action selection
+def log_boltzmann(u: np.ndarray, temperature: float) -> np.ndarray:
+    """Log-probabilities of the Boltzmann distribution (eq. 27), computed stably.
+
+    :param u: utilities ``U(x, a)``, shape (..., K)
+    :param temperature: ``T > 0``
+    :return: ``log p(x, a)``, shape (..., K); finite for any finite ``U / T``
+    """
+    z = np.asarray(u, dtype=np.float64) / temperature
+    z = z - z.max(axis=-1, keepdims=True)
+    return z - np.log(np.exp(z).sum(axis=-1, keepdims=True))  # eq. 27
+
+
+def boltzmann(u: np.ndarray, temperature: float) -> np.ndarray:
+    """Boltzmann action probabilities ``p(x, a)`` (eqs. 24-27), shape (..., K)."""
+    z = np.asarray(u, dtype=np.float64) / temperature
+    z = np.exp(z - z.max(axis=-1, keepdims=True))
+    return z / z.sum(axis=-1, keepdims=True)  # eq. 27
+
+
+def sample_boltzmann(u: np.ndarray, temperature: float, rng: np.random.Generator) -> np.ndarray:
+    """Draw one action per row from the Boltzmann distribution of eq. 27.
+
+    Uses the Gumbel-max identity: ``argmax_a (U(x, a) / T + G_a)`` with i.i.d. standard Gumbel
+    ``G_a`` is distributed as ``p(x, a)`` of eq. 27. It never exponentiates ``U / T``, so it
+    cannot overflow, and costs three array operations.
+
+    :param u: utilities, shape (B, K)
+    :param temperature: ``T > 0``
+    :param rng: the random generator to draw from
+    :return: action indices, shape (B,)
+    """
+    return (u * (1.0 / temperature) + rng.gumbel(size=u.shape)).argmax(axis=1)  # eq. 27
+
+
+# ------------------------------------------------------------------------ unification
+def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray:
+    """K-L information number ``I(P; Q) = sum_i p_i log(p_i / q_i)`` (eq. 14), from log-probs.
+
+    :param log_p: shape (..., K)
+    :param log_q: shape (..., K)
+    :return: shape (...), >= 0
+    """
+    return np.maximum((np.exp(log_p) * (log_p - log_q)).sum(axis=-1), 0.0)  # eq. 14
+
+
+def similarity_matrix(
+    centers: np.ndarray,
+    precisions: np.ndarray,
+    u_at_centers: np.ndarray,
+    temperature: float,
+    a: float,
+    b: float,
+) -> np.ndarray:
+    """The similarities ``s_n(m)`` (eq. 16) of every ordered pair of basis functions.
+
+    ``s_n(m) = exp(-a I(P(mu_n); P(mu_m)) - b d_n^2(mu_m))``, with ``P(mu_n)`` the Boltzmann
+    distribution at centre n (eqs. 12-13) and ``d_n`` the Mahalanobis distance in basis n's
+    metric (eq. 15). The matrix is not symmetric. Its diagonal is 0: a function is always
+    similar to itself and is never merged with itself.
+
+    :param centers: shape (N, d)
+    :param precisions: shape (N, d, d)
+    :param u_at_centers: ``U(mu_n, a)``, shape (N, K)
+    :param temperature: ``T`` of eq. 27
+    :param a: weight of the K-L term
+    :param b: weight of the distance term
+    :return: shape (N, N), entry [n, m] = s_n(m)
+    """
+    log_p = log_boltzmann(u_at_centers, temperature)  # eqs. 12-13
+    kl = kl_divergence(log_p[:, None, :], log_p[None, :, :])  # eq. 14, [n, m] = I(P_n; P_m)
+    diff = centers[None, :, :] - centers[:, None, :]  # [n, m] = mu_m - mu_n
+    d2 = np.einsum("nmi,nij,nmj->nm", diff, precisions, diff)  # eq. 15, [n, m] = d_n^2(mu_m)
+    s = np.exp(-a * kl - b * d2)  # eq. 16
+    np.fill_diagonal(s, 0.0)
+    return s
+
+
+def merge(
+    mu_n: np.ndarray,
+    sigma_n: np.ndarray,
+    w_n: np.ndarray,
+    mu_m: np.ndarray,
+    sigma_m: np.ndarray,
+    w_m: np.ndarray,
+    weight_rule: WeightRule = "preserve",
+    normalized_output: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unify Gaussian basis functions n and m into one (eqs. 19-23).
+
+    :param mu_n: centre of n, shape (d,)
+    :param sigma_n: covariance of n, shape (d, d)
+    :param w_n: weights ``W_n(a)``, shape (K,)
+    :param mu_m: centre of m, shape (d,)
+    :param sigma_m: covariance of m, shape (d, d)
+    :param w_m: weights of m, shape (K,)
+    :param weight_rule: ``"paper"``: eq. 23 as printed, ``W_n B_n(mu_n) + W_m B_m(mu_m)``, which
+        for Gaussians is ``W_n + W_m``. ``"preserve"``: ``W_n B_n(mu_new) + W_m B_m(mu_new)``,
+        which keeps the pair's contribution to ``U(mu_new)`` (READING.md).
+    :param normalized_output: with a policy whose output is normalized
+        (``U = sum W B / sum B``), ``"preserve"`` keeps that normalized value at ``mu_new``: the
+        weights are divided by ``B_n(mu_new) + B_m(mu_new)``. Ignored by ``"paper"``.
+    :return: ``(mu_new, sigma_new, w_new)``
+    """
+    if weight_rule not in WEIGHT_RULES:
+        raise ValueError(f"weight_rule must be one of {WEIGHT_RULES}, not {weight_rule!r}")
+    prec_n, prec_m = np.linalg.inv(sigma_n), np.linalg.inv(sigma_m)
+    dn_m = float((mu_m - mu_n) @ prec_n @ (mu_m - mu_n))  # d_n^2(mu_m), eq. 15
+    dm_n = float((mu_n - mu_m) @ prec_m @ (mu_n - mu_m))  # d_m^2(mu_n), eq. 15
+    big_d = dn_m + dm_n  # eq. 20
+    if big_d > 0:
+        mu_new = (dm_n / big_d) * mu_n + (dn_m / big_d) * mu_m  # eq. 19
+    else:  # same centre: nothing to interpolate
+        mu_new = mu_n.copy()
+    dx = mu_new - mu_n  # eq. 22
+    sigma_new = sigma_n + np.diag(dx**2)  # eq. 21
+    if weight_rule == "paper":
+        w_new = w_n * 1.0 + w_m * 1.0  # eq. 23 as printed: B_n(mu_n) = B_m(mu_m) = 1
+    else:
+        bn = float(np.exp(-0.5 * (mu_new - mu_n) @ prec_n @ (mu_new - mu_n)))  # B_n(mu_new), eq. 5
+        bm = float(np.exp(-0.5 * (mu_new - mu_m) @ prec_m @ (mu_new - mu_m)))  # B_m(mu_new), eq. 5
+        w_new = w_n * bn + w_m * bm  # eq. 23, value-preserving reading
+        if normalized_output:
+            w_new = w_new / (bn + bm)
+    return mu_new, sigma_new, w_new

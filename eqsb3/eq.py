@@ -1,0 +1,259 @@
+"""Extended Q-learning (EQ) as a Stable-Baselines3 off-policy algorithm: the learning stage."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+
+from eqsb3.policies import RBFPolicy
+
+SelfEQ = TypeVar("SelfEQ", bound="EQ")
+
+
+class EQ(OffPolicyAlgorithm):
+    """Extended Q-learning (EQ-learning)
+
+    Paper: S. Enokida, T. Ohashi, T. Yoshida, T. Ejima, "Extended Q-Learning: Reinforcement
+    Learning Using Self-Organized State Space", RoboCup 2000 (LNAI 2019, Springer 2001).
+
+    The action-value function is a weighted sum of basis functions, ``U(x, a) =
+    sum_m W_m(a) B_m(x)`` (eq. 3, :class:`~eqsb3.policies.RBFPolicy`). This class is the
+    *learning stage*: after every environment transition ``(x, a, r, x')`` it applies
+    eqs. 9-10 to the weights of the taken action only::
+
+        W_m(a) += alpha * B_m(x) / sum_j B_j(x) * (r + gamma * max_k U(x', k) - U(x, a))
+
+    with no bootstrap (``M(x') = 0``) at a terminal transition and the usual bootstrap at a
+    time-limit truncation (SB3's ``timeouts``). With a rectangular basis this is exactly
+    tabular Q-learning. The *unification stage* (merging similar basis functions) is an SB3
+    callback, :class:`~eqsb3.unification.UnificationCallback`.
+
+    How it maps onto SB3's ``OffPolicyAlgorithm``: EQ keeps SB3's whole step loop
+    (``collect_rollouts``: action selection, ``env.step``, callbacks, episode statistics,
+    logging) and learns online at the one place SB3 hands over each step's transitions,
+    ``_store_transition``: called exactly once per ``env.step``, it applies eqs. 9-10 to each of
+    the ``n_envs`` transitions exactly once, in env order 0, 1, ..., n_envs - 1 (each update
+    sees the weights left by the previous one, as if the envs had stepped one after another).
+    There is no replay buffer (``replay_buffer`` is None; ``buffer_size``, ``batch_size`` and
+    ``train_freq`` have no meaning) and ``gradient_steps=0``, so SB3 never calls ``train``. No
+    transition is skipped or applied twice. The next observation of a finished episode is
+    the terminal one from ``infos`` (SB3's ``terminal_observation``), and
+    ``TimeLimit.truncated`` decides whether it bootstraps. SB3 calls callbacks' ``_on_step``
+    after ``env.step`` and before the transition is learned from: when a callback stops
+    training, that last transition is not learned from. Actions come from the Boltzmann rule
+    (eq. 27) from the first step: the exploration is the paper's, not epsilon-greedy.
+
+    The per-step arithmetic runs in numpy on views of the policy's CPU tensors (which stay the
+    source of truth for ``state_dict``, ``get_parameters`` and saving), and the activations of
+    the latest observation are computed once per step and reused by action selection and the
+    update. EQ runs on the CPU only.
+
+    :param policy: the policy model to use (``"RBFPolicy"``)
+    :param env: the environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: ``alpha`` of eq. 10; a float or a schedule of the progress remaining
+        (from 1 to 0)
+    :param gamma: the discount factor ``gamma`` (eq. 9)
+    :param temperature: ``T`` of the Boltzmann action selection (eq. 27), passed to the policy
+    :param stats_window_size: window size for the rollout logging, specifying the number of
+        episodes to average the reported success rate, mean episode length, and mean reward over
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments for the policy, see
+        :class:`~eqsb3.policies.RBFPolicy` (``basis``, ``grid``, ``centers``, ``covariances``,
+        ``width_scale``, ``normalize_output``, ``initial_value``)
+    :param verbose: verbosity level: 0 for no output, 1 for info messages, 2 for debug messages
+    :param seed: seed for the pseudo random generators (including the Boltzmann draws)
+    :param device: must resolve to the CPU (``"auto"`` and ``"cpu"`` are accepted)
+    :param _init_setup_model: whether or not to build the policy at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"RBFPolicy": RBFPolicy}
+    policy: RBFPolicy
+
+    def __init__(
+        self,
+        policy: str | type[RBFPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 0.25,
+        gamma: float = 0.99,
+        temperature: float = 0.1,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "cpu",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if not temperature > 0:
+            raise ValueError(f"temperature must be > 0, got {temperature}")
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size=1,
+            learning_starts=0,
+            batch_size=1,
+            tau=1.0,
+            gamma=gamma,
+            train_freq=(1, "step"),
+            gradient_steps=0,
+            action_noise=None,
+            policy_kwargs=_json_ready(policy_kwargs),
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device="cpu" if str(device) == "auto" else device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Discrete,),
+            support_multi_env=True,
+        )
+        self.temperature = float(temperature)
+        self._td_abs_sum = 0.0
+        self._td_count = 0
+        # cache of the policy's activations at self._last_obs, valid for one basis version
+        self._cache_obs: np.ndarray | None = None
+        self._cache_version = -1
+        self._cache_b: np.ndarray | None = None
+        self._cache_phi: np.ndarray | None = None
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        if self.device.type != "cpu":
+            warnings.warn(f"EQ runs on the CPU only; ignoring device={self.device}", stacklevel=2)
+            self.device = th.device("cpu")
+        self.policy_kwargs["temperature"] = self.temperature
+        super()._setup_model()
+        self.replay_buffer = None  # EQ learns online: nothing is replayed
+        self.policy.reseed(self.seed)
+
+    def set_random_seed(self, seed: int | None = None) -> None:
+        super().set_random_seed(seed)
+        if seed is not None and getattr(self, "policy", None) is not None:
+            self.policy.reseed(seed)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_cache_obs", "_cache_b", "_cache_phi", "_cache_version"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy"], []
+
+    # ------------------------------------------------------------------ acting
+    def _features_of_last_obs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Activations ``(b, phi)`` at ``self._last_obs``, computed once per step and basis version."""
+        obs = self._last_obs
+        policy = self.policy
+        if obs is not self._cache_obs or self._cache_version != policy.version:
+            self._cache_b, self._cache_phi = policy.features(np.asarray(obs, dtype=np.float64))
+            self._cache_obs, self._cache_version = obs, policy.version
+        assert self._cache_b is not None and self._cache_phi is not None
+        return self._cache_b, self._cache_phi
+
+    def _sample_action(
+        self,
+        learning_starts: int,
+        action_noise: Any = None,
+        n_envs: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Boltzmann action selection (eq. 27) straight from the policy's numpy views."""
+        b, phi = self._features_of_last_obs()
+        action = self.policy.select_actions(self.policy.utilities(b, phi), deterministic=False)
+        return action, action
+
+    # ------------------------------------------------------------------ learning
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer | None,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Learn from the ``n_envs`` transitions of the latest step (eqs. 9-10), in env order.
+
+        Called by SB3's ``collect_rollouts`` exactly once per ``env.step``, where other
+        off-policy algorithms store the step in their replay buffer.
+        """
+        assert isinstance(new_obs, np.ndarray)
+        policy = self.policy
+        # x: the observations the actions were chosen in (features cached at action time,
+        # recomputed if a merge changed the basis since)
+        b, phi = self._features_of_last_obs()
+        # x': the next observations; for an env whose episode ended, VecEnv already reset it
+        # and SB3 passes the terminal observation in its info
+        self._last_obs = new_obs
+        b_next, phi_next = self._features_of_last_obs()
+        bootstrap = np.ones(len(dones))
+        if dones.any():
+            b_next, phi_next = b_next.copy(), phi_next.copy()
+            for i in np.flatnonzero(dones):
+                # terminal transitions do not bootstrap; time-limit truncations do
+                if not infos[i].get("TimeLimit.truncated", False):
+                    bootstrap[i] = 0.0
+                terminal = infos[i].get("terminal_observation")
+                if terminal is not None:
+                    tb, tphi = policy.features(np.asarray(terminal, dtype=np.float64).reshape(1, -1))
+                    b_next[i], phi_next[i] = tb[0], tphi[0]
+        if policy.normalize_output:
+            out, out_next = phi, phi_next
+        else:
+            out, out_next = b, b_next
+        alpha = float(self.lr_schedule(self._current_progress_remaining))
+        gamma = self.gamma
+        w = policy.w_np
+        for i in range(len(dones)):
+            a = int(buffer_action[i])
+            m_next = float((out_next[i] @ w).max())  # eq. 11: M(x') = max_k U(x', k)
+            td = float(reward[i]) + gamma * bootstrap[i] * m_next - float(out[i] @ w[:, a])  # eq. 9
+            w[:, a] += (alpha * td) * phi[i]  # eqs. 9-10: N_m(x) = alpha B_m(x) / sum_j B_j(x)
+            self._td_abs_sum += abs(td)
+        self._td_count += len(dones)
+        self._n_updates += len(dones)
+
+    def train(self, gradient_steps: int, batch_size: int = 1) -> None:
+        """Not used: EQ learns online in :meth:`_store_transition` (``gradient_steps=0``)."""
+
+    def dump_logs(self) -> None:
+        """Add EQ's training statistics to SB3's log before it is written."""
+        if self._td_count:
+            self.logger.record("eq/td_error", self._td_abs_sum / self._td_count)
+            self._td_abs_sum, self._td_count = 0.0, 0
+        self.logger.record("eq/n_basis", self.policy.n_basis)
+        self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        super().dump_logs()
+
+    def learn(
+        self: SelfEQ,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "EQ",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfEQ:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+
+def _json_ready(policy_kwargs: dict[str, Any] | None) -> dict[str, Any] | None:
+    """Turn array-valued policy kwargs into lists, so that saving stores them as JSON."""
+    if policy_kwargs is None:
+        return None
+    return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray | tuple) else v) for k, v in policy_kwargs.items()}

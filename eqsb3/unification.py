@@ -1,0 +1,206 @@
+"""The unification stage of EQ-learning (eqs. 12-23) as a Stable-Baselines3 callback."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from typing import Any, Literal
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Figure, TensorBoardOutputFormat
+
+from eqsb3 import basis as bf
+
+CountOn = Literal["reward", "step", "episode"]
+COUNT_ON: tuple[str, ...] = ("reward", "step", "episode")
+
+
+class UnificationCallback(BaseCallback):
+    """Merge pairs of similar basis functions of an :class:`~eqsb3.eq.EQ` model (eqs. 12-23).
+
+    The callback keeps the N x N matrix ``S`` (eqs. 17-18), ``S_nm(0) = 0`` and
+    ``S_nm(t+1) = (1 - beta) S_nm(t) + beta s_n(m)``, where ``s_n(m)`` (eq. 16) combines the K-L
+    information number of the Boltzmann action distributions at the two centres (eqs. 12-14)
+    and the Mahalanobis distance from centre n to centre m in n's metric (eq. 15). ``S`` is not
+    symmetric and its diagonal stays 0.
+
+    When its counter ``t`` advances (``count_on``), ``S`` is updated with the current ``s`` once
+    per advance (two rewarded envs in one vectorized step advance it twice), then the single
+    pair with the largest ``S_nm > threshold`` is merged into one Gaussian by eqs. 19-23: at
+    most one merge per update. The merged pair's rows and columns of ``S`` are removed and the
+    new function gets ``S = 0`` rows and columns; it is appended as the last basis function.
+
+    Order within an SB3 step: ``env.step`` -> this callback (``S`` update, maybe a merge) ->
+    the transition is stored and EQ's ``train`` applies eqs. 9-10 with the basis as it is after
+    the merge.
+
+    Logs ``eq/n_basis`` and ``eq/merges`` (cumulative) to the SB3 logger and, when a
+    TensorBoard output is configured and ``log_figure`` is on, the figure
+    ``eq/basis_allocation`` (centres, 1-sigma ellipses, coloured by greedy action) at the start
+    of training and after every merge.
+
+    :param a: weight of the K-L information number in eq. 16 (paper: 1)
+    :param b: weight of the Mahalanobis distance in eq. 16 (paper: 0.5)
+    :param beta: summation rate of eq. 18, in [0, 1] (paper: 0.1)
+    :param threshold: ``th``: a pair merges when ``S_nm > th`` (paper: 0.25)
+    :param weight_rule: eq. 23 as printed (``"paper"``, ``W_n + W_m`` for Gaussians) or the
+        value-preserving reading ``W_n B_n(mu_new) + W_m B_m(mu_new)`` (``"preserve"``)
+    :param count_on: when ``t`` advances: on every transition with a non-zero reward
+        (``"reward"``, the paper: "when the robot is accorded with the reinforcement signal"),
+        on every transition (``"step"``) or at every episode end (``"episode"``)
+    :param min_basis: never merge below this many basis functions
+    :param log_figure: draw the basis allocation to TensorBoard
+    :param verbose: 1 prints every merge
+    """
+
+    def __init__(
+        self,
+        a: float = 1.0,
+        b: float = 0.5,
+        beta: float = 0.1,
+        threshold: float = 0.25,
+        weight_rule: bf.WeightRule = "preserve",
+        count_on: CountOn = "reward",
+        min_basis: int = 1,
+        log_figure: bool = True,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if weight_rule not in bf.WEIGHT_RULES:
+            raise ValueError(f"weight_rule must be one of {bf.WEIGHT_RULES}, not {weight_rule!r}")
+        if count_on not in COUNT_ON:
+            raise ValueError(f"count_on must be one of {COUNT_ON}, not {count_on!r}")
+        if not 0.0 <= beta <= 1.0:
+            raise ValueError(f"beta must be in [0, 1], got {beta}")
+        if min_basis < 1:
+            raise ValueError(f"min_basis must be >= 1, got {min_basis}")
+        self.a, self.b, self.beta, self.threshold = float(a), float(b), float(beta), float(threshold)
+        self.weight_rule = weight_rule
+        self.count_on = count_on
+        self.min_basis = int(min_basis)
+        self.log_figure = log_figure
+        #: the matrix S of eqs. 17-18, [n, m] = S_nm
+        self.S: np.ndarray | None = None
+        #: how often the counter t of eq. 18 has advanced
+        self.t = 0
+        #: merges done so far (cumulative over learn() calls)
+        self.n_merges = 0
+
+    # ------------------------------------------------------------------ SB3 hooks
+    def _on_training_start(self) -> None:
+        policy = self.model.policy
+        if getattr(policy, "basis", None) != "gaussian":
+            raise ValueError("UnificationCallback needs an EQ model with a Gaussian basis (eqs. 19-23)")
+        n = policy.n_basis
+        if self.S is None or self.S.shape != (n, n):
+            self.S = np.zeros((n, n))  # eq. 17
+        self._draw()
+
+    def _on_step(self) -> bool:
+        if self.count_on == "reward":
+            ticks = int(np.count_nonzero(self.locals["rewards"]))
+        elif self.count_on == "step":
+            ticks = len(self.locals["rewards"])
+        else:
+            ticks = int(np.count_nonzero(self.locals["dones"]))
+        if ticks:
+            self.update(ticks)
+        return True
+
+    # ------------------------------------------------------------------ the stage itself
+    def similarities(self) -> np.ndarray:
+        """``s_n(m)`` (eq. 16) for the model's current basis, shape (N, N)."""
+        policy = self.model.policy
+        return bf.similarity_matrix(
+            policy.mu_np,
+            policy.precisions,
+            policy.q_values(policy.mu_np),  # U(mu_n, .): eqs. 12-13 at the centres
+            policy.temperature,
+            self.a,
+            self.b,
+        )
+
+    def update(self, ticks: int = 1) -> bool:
+        """Advance ``t`` by ``ticks`` (eq. 18), then merge the most similar pair if above ``th``.
+
+        :return: whether a merge happened
+        """
+        assert self.S is not None
+        s = self.similarities()
+        keep = (1.0 - self.beta) ** ticks
+        self.S = keep * self.S + (1.0 - keep) * s  # eq. 18 applied `ticks` times with the same s
+        self.t += ticks
+        n_basis = self.S.shape[0]
+        if n_basis <= self.min_basis:
+            return False
+        n, m = np.unravel_index(int(np.argmax(self.S)), self.S.shape)
+        if not self.S[n, m] > self.threshold:
+            return False
+        self.merge(int(n), int(m))
+        return True
+
+    def merge(self, n: int, m: int) -> None:
+        """Replace basis functions n and m by their unification (eqs. 19-23)."""
+        policy = self.model.policy
+        assert self.S is not None
+        mu, cov, w = policy.mu_np, policy.cov_np, policy.w_np
+        mu_new, cov_new, w_new = bf.merge(
+            mu[n], cov[n], w[n], mu[m], cov[m], w[m], self.weight_rule, policy.normalize_output
+        )
+        rest = [k for k in range(policy.n_basis) if k not in (n, m)]
+        policy.set_basis(
+            np.vstack([mu[rest], mu_new[None]]),
+            np.concatenate([cov[rest], cov_new[None]]),
+            np.vstack([w[rest], w_new[None]]),
+        )
+        s_new = np.zeros((len(rest) + 1, len(rest) + 1))
+        s_new[: len(rest), : len(rest)] = self.S[np.ix_(rest, rest)]
+        self.S = s_new
+        self.n_merges += 1
+        self.logger.record("eq/n_basis", policy.n_basis)
+        self.logger.record("eq/merges", self.n_merges)
+        if self.verbose >= 1:
+            print(f"EQ unification at step {self.num_timesteps}: merged {n} and {m}, {policy.n_basis} left")
+        self._draw()
+
+    def _draw(self) -> None:
+        if not self.log_figure:
+            return
+        if not any(isinstance(f, TensorBoardOutputFormat) for f in self.logger.output_formats):
+            return
+        from eqsb3.plotting import plot_basis_allocation
+
+        fig = plot_basis_allocation(self.model.policy, title=f"step {self.num_timesteps}")
+        self.logger.record(
+            "eq/basis_allocation", Figure(fig, close=True), exclude=("stdout", "log", "json", "csv")
+        )
+
+    # ------------------------------------------------------------------ persistence
+    def state_dict(self) -> dict[str, Any]:
+        """The callback's state: ``S``, ``t`` and the merge count (JSON and arrays only)."""
+        return {"S": None if self.S is None else self.S.copy(), "t": self.t, "n_merges": self.n_merges}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a state from :meth:`state_dict`."""
+        self.S = None if state["S"] is None else np.asarray(state["S"], dtype=np.float64).copy()
+        self.t = int(state["t"])
+        self.n_merges = int(state["n_merges"])
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the state to an ``.npz`` file (no pickle)."""
+        state = self.state_dict()
+        meta = json.dumps({"t": state["t"], "n_merges": state["n_merges"]})
+        s = np.zeros((0, 0)) if state["S"] is None else state["S"]
+        buffer = io.BytesIO()
+        np.savez(buffer, S=s, has_S=np.array(state["S"] is not None), meta=np.array(meta))
+        with open(path, "wb") as f:
+            f.write(buffer.getvalue())
+
+    def load(self, path: str | os.PathLike[str]) -> None:
+        """Read a state written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            s = data["S"] if bool(data["has_S"]) else None
+            self.load_state_dict({"S": s, **meta})
