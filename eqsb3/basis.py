@@ -235,10 +235,8 @@ def merge(
     dn_m = float((mu_m - mu_n) @ prec_n @ (mu_m - mu_n))  # d_n^2(mu_m), eq. 15
     dm_n = float((mu_n - mu_m) @ prec_m @ (mu_n - mu_m))  # d_m^2(mu_n), eq. 15
     big_d = dn_m + dm_n  # eq. 20
-    if big_d > 0:
-        mu_new = (dm_n / big_d) * mu_n + (dn_m / big_d) * mu_m  # eq. 19
-    else:  # same centre: nothing to interpolate
-        mu_new = mu_n.copy()
+    # eq. 19 (at the same centre there is nothing to interpolate)
+    mu_new = (dm_n / big_d) * mu_n + (dn_m / big_d) * mu_m if big_d > 0 else mu_n.copy()
     dx = mu_new - mu_n  # eq. 22
     sigma_new = sigma_n + np.diag(dx**2)  # eq. 21
     if weight_rule == "paper":

@@ -256,4 +256,7 @@ def _json_ready(policy_kwargs: dict[str, Any] | None) -> dict[str, Any] | None:
     """Turn array-valued policy kwargs into lists, so that saving stores them as JSON."""
     if policy_kwargs is None:
         return None
-    return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray | tuple) else v) for k, v in policy_kwargs.items()}
+    return {
+        key: (np.asarray(value).tolist() if isinstance(value, np.ndarray | tuple) else value)
+        for key, value in policy_kwargs.items()
+    }
