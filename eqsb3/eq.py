@@ -142,7 +142,23 @@ class EQ(OffPolicyAlgorithm):
             self.policy.reseed(seed)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_cache_obs", "_cache_b", "_cache_phi", "_cache_version"]
+        # Keep the saved data JSON (plus SB3's own pickled spaces, schedule and policy class):
+        # runtime state is rebuilt by the next learn() (SB3 resets the env when _last_obs is
+        # None), train_freq and replay_buffer_class are fixed by EQ's constructor.
+        return [
+            *super()._excluded_save_params(),
+            "_cache_obs",
+            "_cache_b",
+            "_cache_phi",
+            "_cache_version",
+            "_last_obs",
+            "_last_original_obs",
+            "_last_episode_starts",
+            "ep_info_buffer",
+            "ep_success_buffer",
+            "train_freq",
+            "replay_buffer_class",
+        ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []

@@ -1,0 +1,206 @@
+"""The learning stage (eqs. 3, 9-11) against independent computations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.env_util import make_vec_env
+from toy_envs import Recorder, ScriptedObsEnv, make_walk
+
+from eqsb3 import EQ, RBFPolicy
+
+
+def tabular_q_learning(
+    transitions: list[tuple], edges: list[np.ndarray], n_actions: int, alpha: float, gamma: float
+) -> np.ndarray:
+    """Plain tabular Q-learning (eqs. 1-2) on a grid with half-open cells, written from scratch."""
+    shape = tuple(len(e) - 1 for e in edges)
+    q = np.zeros((*shape, n_actions))
+
+    def cell(x: np.ndarray) -> tuple[int, ...]:
+        # half-open [e_k, e_k+1); the upper bound of the space belongs to the last cell
+        return tuple(
+            min(int(np.searchsorted(e, float(v), side="right")) - 1, len(e) - 2) for e, v in zip(edges, x, strict=True)
+        )
+
+    for x, a, r, x_next, terminated, _truncated in transitions:
+        s, s_next = cell(x), cell(x_next)
+        future = 0.0 if terminated else gamma * q[s_next].max()  # a truncation still bootstraps
+        q[(*s, a)] += alpha * (r + future - q[(*s, a)])  # eq. 1
+    return q.reshape(-1, n_actions)
+
+
+@pytest.mark.parametrize("n_envs", [1, 4])
+def test_rectangular_eq_is_tabular_q_learning(n_envs: int) -> None:
+    log: list[tuple] = []
+    env = make_vec_env(lambda: Recorder(make_walk(max_steps=25), log), n_envs=n_envs, seed=3)
+    model = EQ(
+        "RBFPolicy",
+        env,
+        learning_rate=0.25,
+        gamma=0.99,
+        temperature=0.1,
+        policy_kwargs=dict(basis="rectangular", grid=(4, 4)),
+        seed=0,
+    )
+    model.learn(4000)
+    assert len(log) == 4000
+    assert any(t[4] for t in log) and any(t[5] for t in log)  # both episode ends occur
+    edges = [np.linspace(0.0, 1.0, 5)] * 2
+    q = tabular_q_learning(log, edges, 5, alpha=0.25, gamma=0.99)
+    assert np.abs(q).max() > 0.1  # something was learned
+    np.testing.assert_array_equal(np.asarray(model.policy.weights), q)
+
+
+def _one_step_model(terminal: bool, normalize_output: bool = False) -> tuple[EQ, ScriptedObsEnv]:
+    env = ScriptedObsEnv(observations=[0.5, 1.0], rewards=[1.0], terminal=terminal)
+    model = EQ(
+        "RBFPolicy",
+        env,
+        learning_rate=0.5,
+        gamma=0.9,
+        temperature=0.1,
+        policy_kwargs=dict(centers=[[0.0], [1.0]], covariances=[[1.0], [1.0]], normalize_output=normalize_output),
+        seed=0,
+    )
+    model.policy.weights.copy_(th.tensor([[1.0, 0.0], [0.0, 2.0]], dtype=th.float64))
+    return model, env
+
+
+def test_gaussian_update_by_hand_truncated() -> None:
+    model, env = _one_step_model(terminal=False)
+    model.learn(1)
+    a = env.actions[0]
+    # x = 0.5: B = (e^-1/8, e^-1/8), normalized (1/2, 1/2); x' = 1: B = (e^-1/2, 1)
+    bx = math.exp(-0.125)
+    u_x = [1.0 * bx, 2.0 * bx]  # eq. 3 with W(0) = (1, 0), W(1) = (0, 2)
+    m_next = max(1.0 * math.exp(-0.5), 2.0 * 1.0)  # eq. 11 -> 2
+    td = 1.0 + 0.9 * m_next - u_x[a]  # eq. 9, truncation bootstraps
+    expected = np.array([[1.0, 0.0], [0.0, 2.0]])
+    expected[:, a] += 0.5 * 0.5 * td  # eq. 10: alpha * 1/2 for each function
+    np.testing.assert_allclose(np.asarray(model.policy.weights), expected, rtol=1e-12)
+
+
+def test_gaussian_update_by_hand_terminal() -> None:
+    model, env = _one_step_model(terminal=True)
+    model.learn(1)
+    a = env.actions[0]
+    u_x = [math.exp(-0.125), 2.0 * math.exp(-0.125)]
+    td = 1.0 - u_x[a]  # eq. 9 with M(x') = 0 at a terminal transition
+    expected = np.array([[1.0, 0.0], [0.0, 2.0]])
+    expected[:, a] += 0.5 * 0.5 * td
+    np.testing.assert_allclose(np.asarray(model.policy.weights), expected, rtol=1e-12)
+
+
+def test_gaussian_update_by_hand_normalized_output() -> None:
+    model, env = _one_step_model(terminal=False, normalize_output=True)
+    model.learn(1)
+    a = env.actions[0]
+    # normalized output: U(x) = sum W phi; at x = 0.5 phi = (1/2, 1/2)
+    u_x = [0.5, 1.0]
+    e = math.exp(-0.5)
+    m_next = max(1.0 * e / (e + 1.0), 2.0 * 1.0 / (e + 1.0))
+    td = 1.0 + 0.9 * m_next - u_x[a]
+    expected = np.array([[1.0, 0.0], [0.0, 2.0]])
+    expected[:, a] += 0.5 * 0.5 * td
+    np.testing.assert_allclose(np.asarray(model.policy.weights), expected, rtol=1e-12)
+
+
+def test_far_from_every_centre_is_finite() -> None:
+    # centres far outside the observed range: every B_m(x) underflows to 0
+    env = ScriptedObsEnv(observations=[0.0, 0.1, 0.2], rewards=[1.0, 1.0], terminal=True)
+    model = EQ("RBFPolicy", env, policy_kwargs=dict(centers=[[300.0], [301.0]], covariances=[[1.0], [1.0]]), seed=0)
+    model.learn(2)
+    w = np.asarray(model.policy.weights)
+    assert np.all(np.isfinite(w))
+    # the nearer function (centre 300) takes the normalized step (log-domain eq. 10); the other
+    # gets exp(-(301^2 - 300^2) / 2) = exp(-300.5) of it
+    assert w[0].max() > 0.1
+    assert w[1].max() < 1e-120 * w[0].max()
+
+
+def test_predict_greedy_and_boltzmann() -> None:
+    model, _ = _one_step_model(terminal=False)
+    obs = np.array([[0.5], [1.0]], dtype=np.float32)
+    q = model.policy.q_values(obs)
+    bx = math.exp(-0.125)
+    np.testing.assert_allclose(q, [[bx, 2 * bx], [math.exp(-0.5), 2.0]])  # eq. 3
+    action, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(action, q.argmax(axis=1))
+    for mode in (True, False):
+        model.policy.set_training_mode(mode)
+        np.testing.assert_array_equal(model.policy.q_values(obs), q)
+    # stochastic predictions follow eq. 27
+    many = np.repeat(obs[:1], 20000, axis=0)
+    actions, _ = model.predict(many, deterministic=False)
+    p1 = 1.0 / (1.0 + math.exp((bx - 2 * bx) / 0.1))
+    assert abs(actions.mean() - p1) < 0.01
+
+
+def test_same_seed_same_result_and_seed_matters() -> None:
+    def run(seed: int) -> np.ndarray:
+        env = make_vec_env(lambda: make_walk(), n_envs=2, seed=seed)
+        model = EQ("RBFPolicy", env, policy_kwargs=dict(grid=(3, 3)), seed=seed)
+        model.learn(1500)
+        return np.asarray(model.policy.weights).copy()
+
+    np.testing.assert_array_equal(run(1), run(1))
+    assert not np.array_equal(run(1), run(2))
+
+
+def test_set_env_and_continue() -> None:
+    model = EQ("RBFPolicy", make_vec_env(lambda: make_walk(goal=0.6), n_envs=1, seed=0), seed=0)
+    model.learn(3000)
+    assert np.abs(np.asarray(model.policy.weights)).max() > 0
+    model.set_env(make_vec_env(lambda: make_walk(step=0.05, goal=0.6), n_envs=1, seed=1))
+    before = np.asarray(model.policy.weights).copy()
+    model.learn(300, reset_num_timesteps=False)
+    assert model.num_timesteps == 3300
+    assert not np.array_equal(before, np.asarray(model.policy.weights))
+
+
+def test_learns_better_than_random() -> None:
+    """Smoke: 8k steps of EQ reach the corner much faster than uniform random actions."""
+
+    def mean_steps(policy: object, n: int = 100) -> float:
+        env = make_walk(max_steps=60)
+        lengths = []
+        for ep in range(n):
+            obs, _ = env.reset(seed=1000 + ep)
+            for t in range(1, 61):
+                obs, _, term, trunc, _ = env.step(policy(obs))  # type: ignore[operator]
+                if term or trunc:
+                    break
+            lengths.append(t)
+        return float(np.mean(lengths))
+
+    rng = np.random.default_rng(0)
+    random_steps = mean_steps(lambda obs: int(rng.integers(5)))
+    model = EQ(
+        "RBFPolicy",
+        make_vec_env(lambda: make_walk(max_steps=60), n_envs=1, seed=0),
+        policy_kwargs=dict(basis="rectangular", grid=(5, 5)),
+        seed=0,
+    )
+    model.learn(8000)
+    learned = mean_steps(lambda obs: int(model.predict(obs, deterministic=False)[0]))
+    assert learned < 0.6 * random_steps, (learned, random_steps)
+
+
+def test_refuses_spaces_it_cannot_handle() -> None:
+    import gymnasium as gym
+
+    with pytest.raises(ValueError, match="infinite bounds"):
+        EQ("RBFPolicy", "CartPole-v1")
+    # explicit centres and covariances work on unbounded spaces
+    model = EQ("RBFPolicy", "CartPole-v1", policy_kwargs=dict(centers=np.zeros((2, 4)), covariances=np.ones((2, 4))))
+    assert model.policy.n_basis == 2
+    with pytest.raises(ValueError, match="Discrete"):
+        RBFPolicy(gym.spaces.Box(0, 1, (2,)), gym.spaces.Box(0, 1, (1,)))
+    with pytest.raises(ValueError, match="flat Box"):
+        RBFPolicy(gym.spaces.Discrete(3), gym.spaces.Discrete(2))
+    with pytest.raises(ValueError, match="temperature"):
+        EQ("RBFPolicy", make_walk(), temperature=0.0)
