@@ -58,7 +58,9 @@ def test_boltzmann_by_hand() -> None:
     # eq. 27 with T = 0.1: U / T = (ln 3, 0) -> p = (3/4, 1/4)
     p = bf.boltzmann(np.array([0.1 * math.log(3.0), 0.0]), 0.1)
     np.testing.assert_allclose(p, [0.75, 0.25])
-    np.testing.assert_allclose(np.exp(bf.log_boltzmann(np.array([0.1 * math.log(3.0), 0.0]), 0.1)), [0.75, 0.25])
+    np.testing.assert_allclose(
+        np.exp(bf.log_boltzmann(np.array([0.1 * math.log(3.0), 0.0]), 0.1)), [0.75, 0.25]
+    )
 
 
 @settings(max_examples=200, deadline=None)

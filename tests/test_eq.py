@@ -23,7 +23,8 @@ def tabular_q_learning(
     def cell(x: np.ndarray) -> tuple[int, ...]:
         # half-open [e_k, e_k+1); the upper bound of the space belongs to the last cell
         return tuple(
-            min(int(np.searchsorted(e, float(v), side="right")) - 1, len(e) - 2) for e, v in zip(edges, x, strict=True)
+            min(int(np.searchsorted(e, float(v), side="right")) - 1, len(e) - 2)
+            for e, v in zip(edges, x, strict=True)
         )
 
     for x, a, r, x_next, terminated, _truncated in transitions:
@@ -63,7 +64,9 @@ def _one_step_model(terminal: bool, normalize_output: bool = False) -> tuple[EQ,
         learning_rate=0.5,
         gamma=0.9,
         temperature=0.1,
-        policy_kwargs=dict(centers=[[0.0], [1.0]], covariances=[[1.0], [1.0]], normalize_output=normalize_output),
+        policy_kwargs=dict(
+            centers=[[0.0], [1.0]], covariances=[[1.0], [1.0]], normalize_output=normalize_output
+        ),
         seed=0,
     )
     model.policy.weights.copy_(th.tensor([[1.0, 0.0], [0.0, 2.0]], dtype=th.float64))
@@ -112,7 +115,9 @@ def test_gaussian_update_by_hand_normalized_output() -> None:
 def test_far_from_every_centre_is_finite() -> None:
     # centres far outside the observed range: every B_m(x) underflows to 0
     env = ScriptedObsEnv(observations=[0.0, 0.1, 0.2], rewards=[1.0, 1.0], terminal=True)
-    model = EQ("RBFPolicy", env, policy_kwargs=dict(centers=[[300.0], [301.0]], covariances=[[1.0], [1.0]]), seed=0)
+    model = EQ(
+        "RBFPolicy", env, policy_kwargs=dict(centers=[[300.0], [301.0]], covariances=[[1.0], [1.0]]), seed=0
+    )
     model.learn(2)
     w = np.asarray(model.policy.weights)
     assert np.all(np.isfinite(w))
@@ -170,7 +175,7 @@ def test_learns_better_than_random() -> None:
         lengths = []
         for ep in range(n):
             obs, _ = env.reset(seed=1000 + ep)
-            for t in range(1, 61):
+            for t in range(1, 61):  # noqa: B007  (t is read after the loop)
                 obs, _, term, trunc, _ = env.step(policy(obs))  # type: ignore[operator]
                 if term or trunc:
                     break
@@ -196,7 +201,9 @@ def test_refuses_spaces_it_cannot_handle() -> None:
     with pytest.raises(ValueError, match="infinite bounds"):
         EQ("RBFPolicy", "CartPole-v1")
     # explicit centres and covariances work on unbounded spaces
-    model = EQ("RBFPolicy", "CartPole-v1", policy_kwargs=dict(centers=np.zeros((2, 4)), covariances=np.ones((2, 4))))
+    model = EQ(
+        "RBFPolicy", "CartPole-v1", policy_kwargs=dict(centers=np.zeros((2, 4)), covariances=np.ones((2, 4)))
+    )
     assert model.policy.n_basis == 2
     with pytest.raises(ValueError, match="Discrete"):
         RBFPolicy(gym.spaces.Box(0, 1, (2,)), gym.spaces.Box(0, 1, (1,)))

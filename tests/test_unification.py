@@ -35,7 +35,7 @@ def _two_gaussians(weight_rule: str = "paper") -> tuple[EQ, UnificationCallback]
 
 
 def test_s_matrix_follows_eq18_by_hand() -> None:
-    model, cb = _two_gaussians()
+    _, cb = _two_gaussians()
     # all weights 0: U = 0 everywhere, P = (1/2, 1/2) at both centres, KL = 0 (eq. 14)
     # eq. 15: d_0^2(mu_1) = 1 / 1, d_1^2(mu_0) = 1 / 4
     s01, s10 = math.exp(-0.5 * 1.0), math.exp(-0.5 * 0.25)  # eq. 16
@@ -90,7 +90,9 @@ def test_no_merge_below_threshold_and_rectangular_refused() -> None:
 @pytest.mark.parametrize(("count_on", "expected"), [("reward", 2), ("step", 5), ("episode", 1)])
 def test_count_on(count_on: str, expected: int) -> None:
     env = ScriptedObsEnv(observations=[0.0] * 6, rewards=[1.0, 0.0, 0.0, 1.0, 0.0], terminal=True)
-    model = EQ("RBFPolicy", env, policy_kwargs=dict(centers=[[0.0], [1.5]], covariances=[[0.01], [0.01]]), seed=0)
+    model = EQ(
+        "RBFPolicy", env, policy_kwargs=dict(centers=[[0.0], [1.5]], covariances=[[0.01], [0.01]]), seed=0
+    )
     cb = UnificationCallback(count_on=count_on, threshold=0.99)  # type: ignore[arg-type]
     model.learn(5, callback=cb)
     assert cb.t == expected
@@ -114,10 +116,14 @@ def test_save_load_round_trip_after_merges(n_envs: int, tmp_path: Path) -> None:
     loaded = EQ.load(tmp_path / "eq.zip", env=env)
     assert loaded.policy.n_basis == model.policy.n_basis
     for name in ("centers", "covariances", "weights"):
-        np.testing.assert_array_equal(np.asarray(getattr(loaded.policy, name)), np.asarray(getattr(model.policy, name)))
+        np.testing.assert_array_equal(
+            np.asarray(getattr(loaded.policy, name)), np.asarray(getattr(model.policy, name))
+        )
     obs = np.random.default_rng(0).uniform(0, 1, size=(64, 2)).astype(np.float32)
     np.testing.assert_array_equal(loaded.policy.q_values(obs), model.policy.q_values(obs))
-    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
     # the callback state round-trips, and learning continues from the loaded model
     cb2 = UnificationCallback(count_on="step")
     cb2.load(tmp_path / "unification.npz")
@@ -128,7 +134,9 @@ def test_save_load_round_trip_after_merges(n_envs: int, tmp_path: Path) -> None:
     loaded.learn(400, callback=cb2, reset_num_timesteps=False)
     assert loaded.num_timesteps > model.num_timesteps
     assert cb2.S.shape == (loaded.policy.n_basis,) * 2
-    assert loaded.policy.n_basis < len(before) or not np.array_equal(before, np.asarray(loaded.policy.weights))
+    assert loaded.policy.n_basis < len(before) or not np.array_equal(
+        before, np.asarray(loaded.policy.weights)
+    )
 
 
 def test_saved_zip_needs_no_cloudpickle_for_eq_data(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

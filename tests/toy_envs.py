@@ -25,7 +25,9 @@ class WalkEnv(gym.Env[np.ndarray, np.int64]):
         self.step_size, self.noise, self.goal = step, noise, goal
         self.pos = np.zeros(2)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         self.pos = self.np_random.uniform(0.0, 0.5, size=2)
         return self.pos.astype(np.float32), {}
@@ -67,7 +69,9 @@ class ScriptedObsEnv(gym.Env[np.ndarray, np.int64]):
         self.t = 0
         self.actions: list[int] = []
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         self.t = 0
         return np.array([self.observations[0]], dtype=np.float32), {}
