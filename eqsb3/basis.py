@@ -125,6 +125,64 @@ def normalize_activations(b: np.ndarray) -> np.ndarray:
     return np.divide(b, total, out=np.zeros_like(b), where=total > 0)  # eq. 10
 
 
+# ---------------------------------------------------------------------- learning stage
+def sequential_td_update(
+    w: np.ndarray,
+    out: np.ndarray,
+    phi: np.ndarray,
+    out_next: np.ndarray,
+    actions: list[int],
+    rewards: list[float],
+    discounts: list[float],
+    alpha: float,
+) -> list[float]:
+    """Apply eqs. 9-10 in place to ``w`` for a batch of transitions, one after another.
+
+    Transition ``i`` is ``(x_i, a_i, r_i, x'_i)``; its update
+    ``W_m(a_i) += alpha * phi_m(x_i) * (r_i + discount_i * max_k U(x'_i, k) - U(x_i, a_i))``
+    sees the weights left by transitions ``0 .. i-1``, exactly as if they had been applied in
+    separate calls. It is computed without a numpy call per transition: ``U`` is linear in
+    ``w``, so the effect of update ``i`` on the utilities later transitions read is
+    ``alpha td_i <out_j, phi_i>`` (for action ``a_i`` only), tracked in plain floats; the
+    weights are then changed by one matrix product. With one transition this is exactly
+    ``w[:, a] += alpha td phi``.
+
+    :param w: weights ``W_m(a)``, shape (N, K), updated in place
+    :param out: ``U(x_i, .) = out[i] @ w`` (eq. 3): the activations ``B(x_i)`` (or the
+        normalized ones for a normalized-output network), shape (n, N)
+    :param phi: normalized activations ``B_m(x_i) / sum_j B_j(x_i)`` (eq. 10), shape (n, N)
+    :param out_next: the same as ``out`` at ``x'_i``, shape (n, N)
+    :param actions: the actions ``a_i``
+    :param rewards: the rewards ``r_i``
+    :param discounts: ``gamma`` where ``x'_i`` bootstraps, 0 at a terminal transition
+    :param alpha: the learning rate of eq. 10
+    :return: the temporal-difference errors ``td_i`` (eq. 9)
+    """
+    n = len(actions)
+    q_cur = (out @ w).tolist()  # eq. 3 at x_i
+    q_next = (out_next @ w).tolist()  # eq. 3 at x'_i
+    if n > 1:
+        g_cur = (out @ phi.T).tolist()  # [j][i] = <out_j, phi_i>
+        g_next = (out_next @ phi.T).tolist()
+    steps, errors = [], []
+    for i in range(n):
+        a = actions[i]
+        td = rewards[i] + discounts[i] * max(q_next[i]) - q_cur[i][a]  # eqs. 9, 11
+        step = alpha * td  # eq. 10: N_m(x) = alpha * phi_m(x)
+        for j in range(i + 1, n):  # what transition j will read after this update
+            q_cur[j][a] += step * g_cur[j][i]
+            q_next[j][a] += step * g_next[j][i]
+        steps.append(step)
+        errors.append(td)
+    if n == 1:
+        w[:, actions[0]] += steps[0] * phi[0]  # eq. 9
+    else:
+        delta = np.zeros((n, w.shape[1]))
+        delta[np.arange(n), actions] = steps
+        w += phi.T @ delta  # eq. 9, all n updates
+    return errors
+
+
 # ------------------------------------------------------------------- action selection
 def log_boltzmann(u: np.ndarray, temperature: float) -> np.ndarray:
     """Log-probabilities of the Boltzmann distribution (eq. 27), computed stably.

@@ -13,6 +13,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 
+from eqsb3 import basis as bf
 from eqsb3.policies import RBFPolicy
 
 SelfEQ = TypeVar("SelfEQ", bound="EQ")
@@ -209,32 +210,31 @@ class EQ(OffPolicyAlgorithm):
         # and SB3 passes the terminal observation in its info
         self._last_obs = new_obs
         b_next, phi_next = self._features_of_last_obs()
-        bootstrap = np.ones(len(dones))
+        discounts = [self.gamma] * len(dones)
         if dones.any():
             b_next, phi_next = b_next.copy(), phi_next.copy()
             for i in np.flatnonzero(dones):
                 # terminal transitions do not bootstrap; time-limit truncations do
                 if not infos[i].get("TimeLimit.truncated", False):
-                    bootstrap[i] = 0.0
+                    discounts[i] = 0.0
                 terminal = infos[i].get("terminal_observation")
                 if terminal is not None:
                     tb, tphi = policy.features(np.asarray(terminal, dtype=np.float64).reshape(1, -1))
                     b_next[i], phi_next[i] = tb[0], tphi[0]
-        if policy.normalize_output:
-            out, out_next = phi, phi_next
-        else:
-            out, out_next = b, b_next
-        alpha = float(self.lr_schedule(self._current_progress_remaining))
-        gamma = self.gamma
-        w = policy.w_np
-        for i in range(len(dones)):
-            a = int(buffer_action[i])
-            m_next = float((out_next[i] @ w).max())  # eq. 11: M(x') = max_k U(x', k)
-            td = float(reward[i]) + gamma * bootstrap[i] * m_next - float(out[i] @ w[:, a])  # eq. 9
-            w[:, a] += (alpha * td) * phi[i]  # eqs. 9-10: N_m(x) = alpha B_m(x) / sum_j B_j(x)
-            self._td_abs_sum += abs(td)
-        self._td_count += len(dones)
-        self._n_updates += len(dones)
+        out, out_next = (phi, phi_next) if policy.normalize_output else (b, b_next)
+        td = bf.sequential_td_update(
+            policy.w_np,
+            out,
+            phi,
+            out_next,
+            buffer_action.reshape(-1).tolist(),
+            reward.tolist(),
+            discounts,
+            float(self.lr_schedule(self._current_progress_remaining)),
+        )
+        self._td_abs_sum += sum(abs(e) for e in td)
+        self._td_count += len(td)
+        self._n_updates += len(td)
 
     def train(self, gradient_steps: int, batch_size: int = 1) -> None:
         """Not used: EQ learns online in :meth:`_store_transition` (``gradient_steps=0``)."""

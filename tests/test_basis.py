@@ -148,3 +148,27 @@ def test_merge_weights_preserving_reading() -> None:
 def test_merge_rejects_unknown_rule() -> None:
     with pytest.raises(ValueError, match="weight_rule"):
         bf.merge(MU_N, SIGMA_N, W_N, MU_M, SIGMA_M, W_M, "average")  # type: ignore[arg-type]
+
+
+def test_sequential_td_update_equals_one_transition_at_a_time() -> None:
+    rng = np.random.default_rng(0)
+    n, n_basis, k = 6, 5, 3
+    b = rng.uniform(0.0, 1.0, size=(n, n_basis))
+    b_next = rng.uniform(0.0, 1.0, size=(n, n_basis))
+    phi = b / b.sum(axis=1, keepdims=True)
+    actions = [0, 2, 0, 1, 0, 2]  # repeated actions: later transitions see earlier updates
+    rewards = [1.0, 0.0, 0.5, 0.0, 1.0, 0.0]
+    discounts = [0.9, 0.9, 0.0, 0.9, 0.9, 0.0]
+    w0 = rng.normal(size=(n_basis, k))
+    # reference: eqs. 9-10 literally, one transition after another
+    w_ref = w0.copy()
+    td_ref = []
+    for i in range(n):
+        a = actions[i]
+        td = rewards[i] + discounts[i] * max(b_next[i] @ w_ref) - b[i] @ w_ref[:, a]
+        w_ref[:, a] = w_ref[:, a] + 0.25 * td * phi[i]
+        td_ref.append(td)
+    w = w0.copy()
+    td = bf.sequential_td_update(w, b, phi, b_next, actions, rewards, discounts, 0.25)
+    np.testing.assert_allclose(td, td_ref, rtol=1e-12)
+    np.testing.assert_allclose(w, w_ref, rtol=1e-12)
