@@ -51,6 +51,10 @@ class RBFPolicy(BasePolicy):
     :param centers: explicit centres, shape (N, d), instead of a grid (Gaussian basis only)
     :param covariances: explicit covariances (N, d, d), or per-axis variances (N, d)
         (Gaussian basis only; default: from ``width_scale`` and the grid cell size)
+    :param grid_bounds: ``[low, high]`` of the region the grid covers (default: the
+        observation space's bounds), e.g. ``[[90], [270]]`` for the goalie, whose angle never
+        leaves (90, 270) during an episode. Outside it a rectangular basis has no active cell:
+        ``U = 0`` and nothing is learned there.
     :param width_scale: Gaussian standard deviation per axis as a multiple of the grid cell
         size (eq. 5)
     :param temperature: ``T`` of the Boltzmann action selection (eq. 27)
@@ -76,6 +80,7 @@ class RBFPolicy(BasePolicy):
         grid: Sequence[int] | None = None,
         centers: Sequence[Sequence[float]] | np.ndarray | None = None,
         covariances: Sequence[Any] | np.ndarray | None = None,
+        grid_bounds: Sequence[Sequence[float]] | None = None,
         width_scale: float = DEFAULT_WIDTH_SCALE,
         temperature: float = 0.1,
         normalize_output: bool = False,
@@ -100,6 +105,9 @@ class RBFPolicy(BasePolicy):
 
         self.basis = basis
         self.grid = None if grid is None else tuple(int(g) for g in grid)
+        self.grid_bounds = (
+            None if grid_bounds is None else [np.asarray(v, dtype=np.float64).tolist() for v in grid_bounds]
+        )
         self.width_scale = float(width_scale)
         self.temperature = float(temperature)
         self.normalize_output = bool(normalize_output)
@@ -120,6 +128,10 @@ class RBFPolicy(BasePolicy):
         low = self.observation_space.low.astype(np.float64)
         high = self.observation_space.high.astype(np.float64)
         d = low.shape[0]
+        if self.grid_bounds is not None:
+            low, high = (np.asarray(v, dtype=np.float64).reshape(d) for v in self.grid_bounds)
+            if not np.all(high > low):
+                raise ValueError(f"grid_bounds must have high > low, got {self.grid_bounds}")
         finite = bool(np.all(np.isfinite(low)) and np.all(np.isfinite(high)))
         grid = self.grid or (DEFAULT_CELLS_PER_AXIS,) * d
 
@@ -227,6 +239,7 @@ class RBFPolicy(BasePolicy):
         data.update(
             basis=self.basis,
             grid=self.grid,
+            grid_bounds=self.grid_bounds,
             centers=self._user_centers,
             covariances=self._user_covariances,
             width_scale=self.width_scale,

@@ -51,6 +51,8 @@ class UnificationCallback(BaseCallback):
         (``"reward"``, the paper: "when the robot is accorded with the reinforcement signal"),
         on every transition (``"step"``) or at every episode end (``"episode"``)
     :param min_basis: never merge below this many basis functions
+    :param temperature: ``T`` of the Boltzmann distributions compared by the K-L term
+        (eqs. 12-14); default: the policy's own ``T`` (eq. 27), as in the paper
     :param log_figure: draw the basis allocation to TensorBoard
     :param verbose: 1 prints every merge
     """
@@ -64,6 +66,7 @@ class UnificationCallback(BaseCallback):
         weight_rule: bf.WeightRule = "preserve",
         count_on: CountOn = "reward",
         min_basis: int = 1,
+        temperature: float | None = None,
         log_figure: bool = True,
         verbose: int = 0,
     ) -> None:
@@ -80,6 +83,9 @@ class UnificationCallback(BaseCallback):
         self.weight_rule = weight_rule
         self.count_on = count_on
         self.min_basis = int(min_basis)
+        if temperature is not None and not temperature > 0:
+            raise ValueError(f"temperature must be > 0, got {temperature}")
+        self.temperature = temperature
         self.log_figure = log_figure
         #: the matrix S of eqs. 17-18, [n, m] = S_nm
         self.S: np.ndarray | None = None
@@ -117,7 +123,7 @@ class UnificationCallback(BaseCallback):
             policy.mu_np,
             policy.precisions,
             policy.q_values(policy.mu_np),  # U(mu_n, .): eqs. 12-13 at the centres
-            policy.temperature,
+            policy.temperature if self.temperature is None else self.temperature,
             self.a,
             self.b,
         )

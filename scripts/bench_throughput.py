@@ -62,9 +62,15 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     builds: dict[str, tuple[Callable[[], tuple[object, object]], int]] = {
-        "random": (lambda: (DQN("MlpPolicy", vec(), learning_starts=10**9, train_freq=1, seed=0), None), args.steps),
+        "random": (
+            lambda: (DQN("MlpPolicy", vec(), learning_starts=10**9, train_freq=1, seed=0), None),
+            args.steps,
+        ),
         "eq": (eq(1), args.steps),
-        "dqn": (lambda: (DQN("MlpPolicy", vec(), learning_starts=0, train_freq=1, seed=0), None), args.dqn_steps),
+        "dqn": (
+            lambda: (DQN("MlpPolicy", vec(), learning_starts=0, train_freq=1, seed=0), None),
+            args.dqn_steps,
+        ),
         "eq_x8": (eq(8), args.steps),
     }
     results: dict[str, list[float]] = {name: [] for name in builds}
