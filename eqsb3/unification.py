@@ -102,6 +102,8 @@ class UnificationCallback(BaseCallback):
         n = policy.n_basis
         if self.S is None or self.S.shape != (n, n):
             self.S = np.zeros((n, n))  # eq. 17
+        self.logger.record("eq/n_basis", n)
+        self.logger.record("eq/merges", self.n_merges)
         self._draw()
 
     def _on_step(self) -> bool:

@@ -1,0 +1,920 @@
+"""The trainer's config: a schema of dataclasses, YAML loading, ``--set`` overrides and validation.
+
+A config is a YAML mapping with the sections below (every key is optional; a missing
+key takes the default shown)::
+
+    name: null            # run-folder group under the log dir; null: the config file's stem
+    env:
+      id: eqsb3/BallChase-v0   # a registered Gymnasium id ("module:Env-v0" imports module first)
+      kwargs: {}          # keyword arguments of gymnasium.make
+      n_envs: 1           # training envs
+      vec_env: dummy      # dummy (DummyVecEnv) or subproc (SubprocVecEnv)
+    algo:
+      name: eq            # eq, dqn, ppo, a2c, qrdqn (sb3-contrib) or "module:Class"
+      policy: null        # null: RBFPolicy for EQ, MlpPolicy otherwise
+      kwargs: {}          # constructor kwargs of the algorithm (learning_rate, gamma, ...)
+      policy_kwargs: {}   # constructor kwargs of the policy
+      device: cpu         # torch device
+    budget:
+      n_timesteps: null   # env steps (over all envs)
+      n_episodes: 200     # trials (episodes over all envs), the paper's unit
+    seeds: [0]            # one run per seed, one after another
+    resume: null          # a checkpoint .zip (or run folder) to continue training from
+    callbacks:
+      unification: {enabled: false, a: 1.0, b: 0.5, beta: 0.1, threshold: 0.25,
+                    weight_rule: null, count_on: reward, min_basis: 1,
+                    temperature: null, log_figure: true}
+      checkpoint: {enabled: true, save_freq: 10000, save_replay_buffer: false}
+      evaluation: {enabled: true, at_trials: [10, 20, 30, 40, 50, 100, 150, 200],
+                   every_steps: null, n_episodes: 100, seed: 12345,
+                   rules: [greedy, stochastic], n_envs: 1, final: true}
+    logging:
+      tensorboard: true
+      progress_bar: auto  # auto (on in a terminal, off when not a TTY or CI=true), true, false
+      log_interval: 1     # episodes for off-policy algorithms (EQ, DQN), rollouts for on-policy
+      verbose: 0
+
+Validation happens in two stages, both before anything runs: :func:`load_config` checks
+the structure (unknown keys with a suggestion, types, ranges) and :func:`check_config`
+checks what needs imports (the env id against ``gymnasium.registry``, the algorithm, its
+kwargs against the constructor's signature). Both raise :class:`ConfigError`, whose
+message is one line naming the key: ``<key>: expected ..., found ...``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib
+import importlib.resources
+import inspect
+import types
+import typing
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Union, get_args, get_origin
+
+import yaml
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+# Short names of the algorithms the trainer knows; anything else is "module:Class".
+ALGORITHMS: dict[str, str] = {
+    "eq": "eqsb3.eq:EQ",
+    "dqn": "stable_baselines3:DQN",
+    "ppo": "stable_baselines3:PPO",
+    "a2c": "stable_baselines3:A2C",
+    "qrdqn": "sb3_contrib:QRDQN",
+}
+# Top-level modules that come with an optional extra of eqsb3 (pip install "eqsb3[extra]").
+OPTIONAL_EXTRAS: dict[str, str] = {"sb3_contrib": "contrib"}
+# Constructor arguments the trainer sets itself; they may not appear in algo.kwargs.
+RESERVED_ALGO_KWARGS: dict[str, str] = {
+    "policy": "algo.policy",
+    "env": "env",
+    "seed": "seeds",
+    "verbose": "logging.verbose",
+    "device": "algo.device",
+    "policy_kwargs": "algo.policy_kwargs",
+    "tensorboard_log": "logging.tensorboard",
+    "_init_setup_model": "nothing (internal)",
+}
+# Package holding the shipped configs (``eqsb3/configs/*.yaml``; ``configs/`` links to them).
+CONFIG_PACKAGE = "eqsb3"
+CONFIG_DIR = "configs"
+DEFAULT_CONFIG = "ball_eq"
+
+
+class ConfigError(ValueError):
+    """A config problem, reported as one line ``<key>: <what was expected, what was found>``.
+
+    :param key: the dotted key (or the command-line option) at fault
+    :param message: what was expected and what was found
+    """
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message
+
+
+# ----------------------------------------------------------------------------- schema
+@dataclass
+class EnvConfig:
+    """The training env (the evaluation env is the same id and kwargs, with its own seed).
+
+    :param id: a registered Gymnasium id; ``"module:Env-v0"`` imports ``module`` first
+    :param kwargs: keyword arguments of ``gymnasium.make``
+    :param n_envs: number of training envs
+    :param vec_env: ``dummy`` (:class:`DummyVecEnv`) or ``subproc`` (:class:`SubprocVecEnv`)
+    """
+
+    id: str = "eqsb3/BallChase-v0"
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    n_envs: int = 1
+    vec_env: Literal["dummy", "subproc"] = "dummy"
+
+
+@dataclass
+class AlgoConfig:
+    """The algorithm and its policy.
+
+    :param name: ``eq``, ``dqn``, ``ppo``, ``a2c``, ``qrdqn`` (sb3-contrib, the ``contrib``
+        extra) or any importable ``module:Class`` of an SB3 algorithm
+    :param policy: a policy alias of the algorithm (``MlpPolicy``, ``RBFPolicy``) or
+        ``module:Class``; ``None``: ``RBFPolicy`` for EQ, ``MlpPolicy`` otherwise
+    :param kwargs: constructor kwargs of the algorithm, checked against its signature
+    :param policy_kwargs: constructor kwargs of the policy, checked against its signature
+    :param device: torch device (the policies here are tiny: ``cpu`` is the fast choice)
+    """
+
+    name: str = "eq"
+    policy: str | None = None
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    device: str = "cpu"
+
+
+@dataclass
+class BudgetConfig:
+    """How long to train: training stops at whichever limit comes first.
+
+    :param n_timesteps: env steps, summed over all training envs
+    :param n_episodes: trials (finished episodes summed over all training envs), the
+        paper's unit. Training stops one step after the last trial ends, so that its
+        final transition is stored and learned from (SB3 calls callbacks before that).
+    """
+
+    n_timesteps: int | None = None
+    n_episodes: int | None = 200
+
+
+@dataclass
+class UnificationConfig:
+    """The unification stage of EQ (:class:`eqsb3.UnificationCallback`); EQ only.
+
+    :param enabled: add the callback; without it EQ with the rectangular basis is Q-learning
+    :param a: weight of the KL term in the similarity (eq. 16)
+    :param b: weight of the Mahalanobis term in the similarity (eq. 16)
+    :param beta: smoothing of the S matrix (eq. 18)
+    :param threshold: unify a pair when S exceeds it (``th`` in the paper)
+    :param weight_rule: ``paper`` (eq. 23 as printed) or ``preserve``; ``None``: the
+        callback's default
+    :param count_on: when S advances: ``reward`` (non-zero reward, the paper), ``step``, ``episode``
+    :param min_basis: never merge below this many basis functions
+    :param temperature: ``T`` of the Boltzmann distributions compared by the K-L term
+        (eqs. 12-14); ``None``: the policy's own ``T`` (the paper)
+    :param log_figure: draw the basis allocation to TensorBoard (``eq/basis_allocation``)
+    """
+
+    enabled: bool = False
+    a: float = 1.0
+    b: float = 0.5
+    beta: float = 0.1
+    threshold: float = 0.25
+    weight_rule: Literal["paper", "preserve"] | None = None
+    count_on: Literal["reward", "step", "episode"] = "reward"
+    min_basis: int = 1
+    temperature: float | None = None
+    log_figure: bool = True
+
+
+@dataclass
+class CheckpointConfig:
+    """Periodic checkpoints in ``<run>/checkpoints/`` (SB3's :class:`CheckpointCallback`).
+
+    :param enabled: save checkpoints
+    :param save_freq: env steps (summed over envs) between two checkpoints
+    :param save_replay_buffer: also save the replay buffer (off-policy algorithms)
+    """
+
+    enabled: bool = True
+    save_freq: int = 10_000
+    save_replay_buffer: bool = False
+
+
+@dataclass
+class EvaluationConfig:
+    """The paper's protocol: mean steps to the goal over random placements.
+
+    :param enabled: evaluate during training and write ``evaluations.csv``
+    :param at_trials: evaluate after these numbers of trials (episodes over all training envs)
+    :param every_steps: also evaluate every this many env steps
+    :param n_episodes: episodes (random placements) per evaluation; the paper uses 1000
+    :param seed: seed of the evaluation env: every evaluation sees the same placements,
+        and the stochastic rule's draws are seeded with it too
+    :param rules: ``greedy`` (``deterministic=True``, as SB3's EvalCallback) and/or
+        ``stochastic`` (``deterministic=False``: the paper's Boltzmann rule, eq. 27, for EQ)
+    :param n_envs: evaluation envs stepped together (faster; results depend on it)
+    :param final: evaluate once more when training ends, unless that step was just evaluated
+    """
+
+    enabled: bool = True
+    at_trials: list[int] | None = field(default_factory=lambda: [10, 20, 30, 40, 50, 100, 150, 200])
+    every_steps: int | None = None
+    n_episodes: int = 100
+    seed: int = 12345
+    rules: list[Literal["greedy", "stochastic"]] = field(default_factory=lambda: ["greedy", "stochastic"])
+    n_envs: int = 1
+    final: bool = True
+
+
+@dataclass
+class CallbacksConfig:
+    """The callbacks of a run.
+
+    :param unification: EQ's unification stage
+    :param checkpoint: periodic checkpoints
+    :param evaluation: the paper's evaluation protocol
+    """
+
+    unification: UnificationConfig = field(default_factory=UnificationConfig)
+    checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
+    evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+
+
+@dataclass
+class LoggingConfig:
+    """Logging.
+
+    :param tensorboard: write TensorBoard event files into the run folder
+    :param progress_bar: ``auto`` (on in a terminal unless ``CI`` is set), ``true``, ``false``;
+        needs ``tqdm`` and ``rich`` (turned off with a notice when they are missing)
+    :param log_interval: dump ``rollout/*`` every this many episodes (off-policy: EQ, DQN,
+        QR-DQN) or rollouts (on-policy: PPO, A2C)
+    :param verbose: 0: only the trainer's own lines; 1: also SB3's tables; 2: debug
+    """
+
+    tensorboard: bool = True
+    progress_bar: bool | Literal["auto"] = "auto"
+    log_interval: int = 1
+    verbose: int = 0
+
+
+@dataclass
+class Config:
+    """A whole training config.
+
+    :param name: run-folder group under the log dir; ``None``: the config file's stem
+    :param env: the env
+    :param algo: the algorithm
+    :param budget: how long to train
+    :param seeds: one run per seed, run one after another
+    :param resume: a checkpoint ``.zip`` (or a run folder: its newest checkpoint, else its
+        model.zip) to continue training from, in a new run folder
+    :param callbacks: unification, checkpoints, evaluation
+    :param logging: logging
+    """
+
+    name: str | None = None
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: AlgoConfig = field(default_factory=AlgoConfig)
+    budget: BudgetConfig = field(default_factory=BudgetConfig)
+    seeds: list[int] = field(default_factory=lambda: [0])
+    resume: str | None = None
+    callbacks: CallbacksConfig = field(default_factory=CallbacksConfig)
+    logging: LoggingConfig = field(default_factory=LoggingConfig)
+
+
+# ----------------------------------------------------------------------------- types
+def _describe_type(tp: Any) -> str:
+    """A reader's name for a type hint ("an integer", "one of 'a', 'b'", ...)."""
+    origin = get_origin(tp)
+    if tp is Any:
+        return "any value"
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        parts = [_describe_type(a) for a in args if a is not type(None)]
+        if type(None) in args:
+            parts.append("null")
+        return ", ".join(parts[:-1]) + " or " + parts[-1] if len(parts) > 1 else parts[0]
+    if origin is Literal:
+        choices = get_args(tp)
+        return repr(choices[0]) if len(choices) == 1 else "one of " + ", ".join(repr(a) for a in choices)
+    if origin is list:
+        (item,) = get_args(tp)
+        plural = {int: "integers", float: "numbers", str: "strings", bool: "booleans"}
+        return f"a list of {plural.get(item) or '(' + _describe_type(item) + ')'}"
+    if origin is dict or tp is dict:
+        return "a mapping"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return {bool: "true/false", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
+
+
+def _describe_value(value: Any) -> str:
+    """A short rendering of a found value with its YAML type."""
+    if value is None:
+        return "null"
+    kind = {bool: "boolean", int: "integer", float: "number", str: "string", list: "list", dict: "mapping"}
+    name = kind.get(type(value), type(value).__name__)
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{text} ({name})"
+
+
+def _suggest(word: str, choices: Sequence[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest choice, or an empty string."""
+    match = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def _convert(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the type hint ``tp`` and return it converted.
+
+    :param value: a value parsed from YAML
+    :param tp: the field's type hint
+    :param key: dotted key, for the error message
+    :return: the value (ints become floats for float fields; dataclasses are built)
+    :raises ConfigError: when the value does not fit
+    """
+    origin = get_origin(tp)
+    if tp is Any:
+        return value
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, key)
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        arms = [a for a in args if a is not type(None)]
+        if len(arms) == 1:  # Optional[X]: X's own, more precise, error
+            try:
+                return _convert(value, arms[0], key)
+            except ConfigError as exc:
+                if exc.key != key:
+                    raise
+                found = _describe_value(value)
+                raise ConfigError(key, f"expected {_describe_type(tp)}, found {found}") from None
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(value, arg, key)
+            except ConfigError:
+                continue
+        raise ConfigError(key, f"expected {_describe_type(tp)}, found {_describe_value(value)}")
+    if origin is Literal:
+        choices = get_args(tp)
+        if value in choices and type(value) in {type(c) for c in choices}:
+            return value
+        hint = _suggest(value, [str(c) for c in choices]) if isinstance(value, str) else ""
+        raise ConfigError(key, f"expected {_describe_type(tp)}{hint}, found {_describe_value(value)}")
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(key, f"expected {_describe_type(tp)}, found {_describe_value(value)}")
+        (item,) = get_args(tp)
+        return [_convert(v, item, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin is dict or tp is dict:
+        if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+            raise ConfigError(key, f"expected a mapping with string keys, found {_describe_value(value)}")
+        return dict(value)
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+    elif tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif tp is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif tp is str:
+        if isinstance(value, str):
+            return value
+    else:  # pragma: no cover - the schema uses only the types above
+        raise TypeError(f"unsupported type hint {tp!r} for {key}")
+    raise ConfigError(key, f"expected {_describe_type(tp)}, found {_describe_value(value)}")
+
+
+def _build(cls: type, data: Any, prefix: str) -> Any:
+    """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
+
+    :param cls: a schema dataclass
+    :param data: the mapping parsed from YAML
+    :param prefix: dotted key of this section ("" for the top level)
+    :return: an instance of ``cls``
+    :raises ConfigError: on an unknown key or a value of the wrong type
+    """
+    where = prefix or "config"
+    if not isinstance(data, dict):
+        raise ConfigError(where, f"expected a mapping, found {_describe_value(data)}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    kwargs = {}
+    for key, value in data.items():
+        dotted = f"{prefix}.{key}" if prefix else str(key)
+        if key not in names:
+            hint = _suggest(str(key), names)
+            if not hint and cls is AlgoConfig:
+                hint = f" (arguments of the algorithm go under algo.kwargs.{key})"
+            raise ConfigError(dotted, f"unknown key{hint}; expected one of {', '.join(names)}")
+        kwargs[key] = _convert(value, hints[key], dotted)
+    return cls(**kwargs)
+
+
+def to_dict(config: Config) -> dict[str, Any]:
+    """The config as plain data (what :func:`dump_config` writes and :func:`from_dict` reads).
+
+    :param config: a config
+    :return: nested dicts and lists
+    """
+    return dataclasses.asdict(config)
+
+
+def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
+    """Build and check the structure of a config from plain data.
+
+    :param data: nested mapping as parsed from YAML
+    :param name: the name to use when ``data`` has none (a config file's stem)
+    :return: the config, with ``name`` filled in
+    :raises ConfigError: on an unknown key, a wrong type or a value out of range
+    """
+    config = _build(Config, data, "")
+    if config.name is None:
+        config.name = name or DEFAULT_CONFIG
+    _check_values(config)
+    return config
+
+
+def _check_values(config: Config) -> None:
+    """Range checks that the types alone cannot express.
+
+    :param config: a config whose types are already checked
+    :raises ConfigError: on the first value out of range
+    """
+
+    def positive(key: str, value: int | None, allow_none: bool = True) -> None:
+        if value is None and allow_none:
+            return
+        if value is None or value < 1:
+            raise ConfigError(key, f"expected a positive integer, found {_describe_value(value)}")
+
+    if not config.name or "/" in config.name or config.name in {".", ".."}:
+        raise ConfigError("name", f"expected a folder name without '/', found {_describe_value(config.name)}")
+    positive("env.n_envs", config.env.n_envs, allow_none=False)
+    positive("budget.n_timesteps", config.budget.n_timesteps)
+    positive("budget.n_episodes", config.budget.n_episodes)
+    if config.budget.n_timesteps is None and config.budget.n_episodes is None:
+        raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
+    if not config.seeds:
+        raise ConfigError("seeds", "expected a non-empty list of integers, found []")
+    if any(s < 0 for s in config.seeds):
+        raise ConfigError("seeds", f"expected non-negative integers, found {config.seeds}")
+    positive("callbacks.checkpoint.save_freq", config.callbacks.checkpoint.save_freq, allow_none=False)
+    ev = config.callbacks.evaluation
+    positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)
+    positive("callbacks.evaluation.n_envs", ev.n_envs, allow_none=False)
+    positive("callbacks.evaluation.every_steps", ev.every_steps)
+    if ev.at_trials is not None:
+        for i, n in enumerate(ev.at_trials):
+            positive(f"callbacks.evaluation.at_trials[{i}]", n, allow_none=False)
+    if not ev.rules or len(set(ev.rules)) != len(ev.rules):
+        raise ConfigError(
+            "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
+        )
+    if ev.seed < 0:
+        raise ConfigError("callbacks.evaluation.seed", f"expected a non-negative integer, found {ev.seed}")
+    uni = config.callbacks.unification
+    if not 0.0 <= uni.beta <= 1.0:
+        raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")
+    positive("callbacks.unification.min_basis", uni.min_basis, allow_none=False)
+    positive("logging.log_interval", config.logging.log_interval, allow_none=False)
+    if config.logging.verbose not in (0, 1, 2):
+        raise ConfigError("logging.verbose", f"expected 0, 1 or 2, found {config.logging.verbose}")
+
+
+# ----------------------------------------------------------------------------- files
+def packaged_configs() -> dict[str, Path]:
+    """The configs shipped inside the package (``eqsb3/configs/*.yaml``), by name.
+
+    :return: mapping from config name (file stem) to its path
+    """
+    root = importlib.resources.files(CONFIG_PACKAGE) / CONFIG_DIR
+    if not root.is_dir():
+        return {}
+    return {Path(p.name).stem: Path(str(p)) for p in root.iterdir() if p.name.endswith((".yaml", ".yml"))}
+
+
+def find_config(path_or_name: str | None) -> Path:
+    """Resolve ``--config``: a YAML file, or the name of a shipped config (``ball_eq``).
+
+    :param path_or_name: a path, a shipped config's name, or ``None`` for the default
+        (``ball_eq``)
+    :return: the path of the YAML file
+    :raises ConfigError: when neither a file nor a shipped config of that name exists
+    """
+    shipped = packaged_configs()
+    if path_or_name is None:
+        path_or_name = DEFAULT_CONFIG
+    path = Path(path_or_name)
+    if path.is_file():
+        return path
+    if path_or_name in shipped:
+        return shipped[path_or_name]
+    names = ", ".join(sorted(shipped)) or "none"
+    raise ConfigError(
+        "--config",
+        f"expected a YAML file or a shipped config name ({names}){_suggest(path.stem, list(shipped))}, "
+        f"found no such file {path_or_name!r}",
+    )
+
+
+def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
+    """Read a YAML mapping.
+
+    :param path: the file
+    :param key: what to name in an error
+    :return: the mapping (``{}`` for an empty file)
+    :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(key, f"expected a readable file, found {exc.strerror}: {str(path)!r}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "a syntax error"
+        raise ConfigError(key, f"expected valid YAML, found {problem}{where} in {str(path)!r}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(key, f"expected a YAML mapping, found {_describe_value(data)} in {str(path)!r}")
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML).
+
+    :param text: the option's argument
+    :return: ``(dotted key, value)``
+    :raises ConfigError: on a missing ``=``, an empty key part, or a value that is not YAML
+    """
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ConfigError(
+            "--set", f"expected KEY=VALUE with a dotted KEY such as algo.name=dqn, found {text!r}"
+        )
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        raise ConfigError(key, f"expected a YAML value after '=', found {raw!r}") from None
+    return key, value
+
+
+def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
+    """Apply ``--set`` overrides to raw config data (before the schema checks them).
+
+    Missing intermediate mappings are created, so an unknown key (``algo.nme=...``) is
+    reported by the schema exactly like one written in the file.
+
+    :param data: raw config mapping (not modified)
+    :param overrides: ``KEY=VALUE`` strings, applied in order
+    :return: a new mapping with the overrides applied
+    :raises ConfigError: on a malformed override or one that goes through a non-mapping
+    """
+    import copy
+
+    data = copy.deepcopy(data)
+    for text in overrides:
+        key, value = parse_override(text)
+        parts = key.split(".")
+        node = data
+        for depth, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            elif not isinstance(child, dict):
+                where = ".".join(parts[: depth + 1])
+                raise ConfigError(
+                    where,
+                    f"expected a mapping to set {parts[depth + 1]!r} in, found {_describe_value(child)}",
+                )
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def load_config(
+    path_or_name: str | None = None,
+    overrides: Sequence[str] = (),
+    seeds: Sequence[int] | None = None,
+    resume: str | None = None,
+) -> Config:
+    """Load a config file, apply ``--set`` overrides and check its structure.
+
+    :param path_or_name: a YAML file or a shipped config's name; ``None``: ``ball_eq``, or
+        with ``resume`` the config.yaml of the run the checkpoint belongs to
+    :param overrides: ``KEY=VALUE`` strings (``--set``)
+    :param seeds: replaces ``seeds`` (``--seed``)
+    :param resume: sets ``resume`` (``--resume``)
+    :return: the config (not yet checked against the registry: see :func:`check_config`)
+    :raises ConfigError: on any problem
+    """
+    from_run = path_or_name is None and resume is not None
+    path = run_config_of(resume) if from_run and resume is not None else find_config(path_or_name)
+    data = read_yaml(path)
+    data = apply_overrides(data, overrides)
+    if seeds is not None:
+        data["seeds"] = list(seeds)
+    if resume is not None:
+        data["resume"] = resume
+    return from_dict(data, name=path.stem)
+
+
+class _Dumper(yaml.SafeDumper):
+    """YAML in block style, except lists of scalars, which stay on one line (``[4, 4]``)."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
+    flow = all(not isinstance(item, (list, dict)) for item in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+_Dumper.add_representer(list, _represent_list)
+
+
+def dump_config(config: Config, header: str = "") -> str:
+    """The config as YAML text that :func:`load_config` reads back to an equal config.
+
+    :param config: a config
+    :param header: comment lines to put first (without ``#``)
+    :return: YAML text
+    """
+    lines = "".join(f"# {line}\n" for line in header.splitlines())
+    body = yaml.dump(to_dict(config), Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=100)
+    return lines + body
+
+
+# ----------------------------------------------------------------------------- resume paths
+def resolve_resume(path: str) -> Path:
+    """The checkpoint to resume from: a ``.zip``, or a run folder's newest complete
+    checkpoint (``checkpoints/*_steps.zip`` with its ``.json``), else its ``model.zip``.
+
+    :param path: a ``.zip`` file or a run folder
+    :return: the path of the model ``.zip``
+    :raises ConfigError: when there is nothing to resume from
+    """
+    p = Path(path)
+    if p.is_file() and p.suffix == ".zip":
+        return p
+    if p.is_dir():
+        checkpoints = sorted(
+            (c for c in (p / "checkpoints").glob("*_steps.zip") if c.with_suffix(".json").is_file()),
+            key=lambda c: _steps_of(c.name),
+            reverse=True,
+        )
+        if checkpoints:
+            return checkpoints[0]
+        if (p / "model.zip").is_file():
+            return p / "model.zip"
+    raise ConfigError("resume", f"expected a model .zip or a run folder with one, found {path!r}")
+
+
+def _steps_of(name: str) -> int:
+    """The step count in a checkpoint name ``<prefix>_<N>_steps.zip`` (-1 if none)."""
+    try:
+        return int(name.rsplit("_steps", 1)[0].rsplit("_", 1)[1])
+    except (IndexError, ValueError):
+        return -1
+
+
+def run_config_of(resume: str) -> Path:
+    """The config.yaml of the run a checkpoint (or run folder) belongs to.
+
+    :param resume: a checkpoint ``.zip`` or a run folder
+    :return: the path of that run's config.yaml
+    :raises ConfigError: when it cannot be found
+    """
+    zip_path = resolve_resume(resume)
+    for folder in (zip_path.parent, zip_path.parent.parent):
+        if (folder / "config.yaml").is_file():
+            return folder / "config.yaml"
+    raise ConfigError(
+        "--resume",
+        f"expected a config.yaml beside the checkpoint or its run folder; pass --config ({resume!r})",
+    )
+
+
+# ----------------------------------------------------------------------------- semantics
+def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
+    """The algorithm class of ``algo.name``.
+
+    :param name: a short name (:data:`ALGORITHMS`) or ``module:Class``
+    :return: a subclass of :class:`stable_baselines3.common.base_class.BaseAlgorithm`
+    :raises ConfigError: when it is unknown, not installed or not an SB3 algorithm
+    """
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    target = ALGORITHMS.get(name)
+    if target is None:
+        if ":" not in name:
+            raise ConfigError(
+                "algo.name",
+                f"expected one of {', '.join(ALGORITHMS)} or module:Class"
+                f"{_suggest(name.lower(), list(ALGORITHMS))}, found {name!r}",
+            )
+        target = name
+    cls = _import_object(target, "algo.name")
+    if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
+        raise ConfigError("algo.name", f"expected an SB3 algorithm class (a BaseAlgorithm), found {target!r}")
+    return cls
+
+
+def _import_object(target: str, key: str) -> Any:
+    """Import ``module:attribute``, turning failures into one-line :class:`ConfigError`."""
+    module_name, _, attr = target.partition(":")
+    if not module_name or not attr:
+        raise ConfigError(key, f"expected module:Class, found {target!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        top = (exc.name or module_name).split(".")[0]
+        if top in OPTIONAL_EXTRAS:
+            raise ConfigError(
+                key,
+                f"expected {top} to be installed for {target!r}: pip install 'eqsb3[{OPTIONAL_EXTRAS[top]}]'",
+            ) from None
+        raise ConfigError(key, f"expected an importable module, found {module_name!r} ({exc})") from None
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise ConfigError(key, f"expected a class in {module_name}, found no {attr!r}") from None
+
+
+def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
+    """The policy class of ``algo.policy``.
+
+    :param algo_cls: the algorithm class
+    :param name: one of the algorithm's policy aliases or ``module:Class``
+    :return: the policy class
+    :raises ConfigError: when it is unknown
+    """
+    aliases = getattr(algo_cls, "policy_aliases", {})
+    if name in aliases:
+        return aliases[name]
+    if ":" in name:
+        return _import_object(name, "algo.policy")
+    raise ConfigError(
+        "algo.policy",
+        f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class"
+        f"{_suggest(name, list(aliases))}, found {name!r}",
+    )
+
+
+def default_policy(algo_cls: type[BaseAlgorithm]) -> str:
+    """The policy used when ``algo.policy`` is null: ``RBFPolicy`` if the algorithm has
+    it, else ``MlpPolicy``.
+
+    :param algo_cls: the algorithm class
+    :return: a policy alias
+    """
+    aliases = getattr(algo_cls, "policy_aliases", {})
+    return "RBFPolicy" if "RBFPolicy" in aliases else "MlpPolicy"
+
+
+def _parameter_names(cls_or_func: Any, skip: Sequence[str]) -> list[str] | None:
+    """Keyword names a class (following ``**kwargs`` up its bases) or callable accepts.
+
+    :param cls_or_func: a class or a callable
+    :param skip: names the trainer passes itself
+    :return: the names, or ``None`` when anything goes (``**kwargs`` to the end)
+    """
+    funcs = (
+        [c.__init__ for c in cls_or_func.__mro__ if "__init__" in vars(c)]
+        if isinstance(cls_or_func, type)
+        else [cls_or_func]
+    )
+    names: list[str] = []
+    for func in funcs:
+        try:
+            params = inspect.signature(func).parameters
+        except (TypeError, ValueError):  # pragma: no cover - builtins without a signature
+            return None
+        names += [
+            n
+            for n, p in params.items()
+            if n not in ("self", *skip)
+            and p.kind not in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+        ]
+        if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+            return names
+    return None
+
+
+def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[str]) -> None:
+    """Check keyword names against a class's constructor (following ``**kwargs`` to its bases).
+
+    :param key: dotted key of the kwargs mapping
+    :param cls: the class
+    :param kwargs: the mapping to check
+    :param skip: positional parameters the trainer passes itself
+    :raises ConfigError: on a name the constructor does not take
+    """
+    names = _parameter_names(cls, skip)
+    if names is None:
+        return
+    for name in kwargs:
+        if name not in names:
+            raise ConfigError(
+                f"{key}.{name}",
+                f"expected an argument of {cls.__name__}{_suggest(name, names)}, found an unknown one",
+            )
+
+
+def _is_eq(algo_cls: type) -> bool:
+    """Whether ``algo_cls`` is EQ or a subclass (False when eqsb3.eq is unavailable)."""
+    try:
+        from eqsb3.eq import EQ
+    except ImportError:
+        return False
+    return issubclass(algo_cls, EQ)
+
+
+def check_config(config: Config) -> Config:
+    """Check what needs imports, and fill in ``algo.policy`` when it is null.
+
+    Checks the env id against ``gymnasium.registry`` (after importing :mod:`eqsb3`, which
+    registers the paper's tasks), makes the env once with its kwargs, resolves the
+    algorithm and its policy, checks ``algo.kwargs`` and ``algo.policy_kwargs`` against the
+    constructors' signatures, and that unification is used with EQ only.
+
+    :param config: a structurally valid config (from :func:`load_config`)
+    :return: the same config, with ``algo.policy`` resolved (modified in place too)
+    :raises ConfigError: on the first problem
+    """
+    import gymnasium as gym
+    from gymnasium.envs.registration import registry
+
+    import eqsb3  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)
+
+    env_id = config.env.id
+    module_name, sep, bare_id = env_id.rpartition(":")
+    if sep:
+        try:
+            importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ConfigError(
+                "env.id", f"expected an importable module before ':', found {module_name!r} ({exc})"
+            ) from None
+    if bare_id not in registry:
+        raise ConfigError(
+            "env.id",
+            f"expected a registered Gymnasium env id{_suggest(bare_id, list(registry))}, found {env_id!r}",
+        )
+    try:
+        env = gym.make(env_id, **config.env.kwargs)
+    except Exception as exc:
+        raise ConfigError(
+            "env.kwargs", f"expected arguments {env_id} accepts, found an error: {_one_line(exc)}"
+        ) from None
+    time_limit = env.spec.max_episode_steps if env.spec is not None else None
+    env.close()
+    if config.budget.n_timesteps is None and time_limit is None:
+        raise ConfigError(
+            "budget.n_timesteps",
+            f"expected an integer ({env_id} has no time limit: n_episodes alone bounds nothing), found null",
+        )
+
+    algo_cls = resolve_algorithm(config.algo.name)
+    for name in config.algo.kwargs:
+        if name in RESERVED_ALGO_KWARGS:
+            raise ConfigError(
+                f"algo.kwargs.{name}",
+                f"expected it in {RESERVED_ALGO_KWARGS[name]} (the trainer sets it), found it here",
+            )
+    _check_kwargs("algo.kwargs", algo_cls, config.algo.kwargs, skip=())
+    if config.algo.policy is None:
+        config.algo.policy = default_policy(algo_cls)
+    policy_cls = resolve_policy(algo_cls, config.algo.policy)
+    _check_kwargs(
+        "algo.policy_kwargs",
+        policy_cls,
+        config.algo.policy_kwargs,
+        skip=("observation_space", "action_space", "lr_schedule"),
+    )
+    if config.callbacks.unification.enabled and not _is_eq(algo_cls):
+        raise ConfigError(
+            "callbacks.unification.enabled",
+            f"expected false for algo {config.algo.name!r} (unification needs EQ), found true",
+        )
+    if config.callbacks.unification.enabled and config.algo.policy_kwargs.get("basis") == "rectangular":
+        raise ConfigError(
+            "callbacks.unification.enabled",
+            "expected false with algo.policy_kwargs.basis 'rectangular' (only Gaussians merge), found true",
+        )
+    if config.resume is not None:
+        resolve_resume(config.resume)
+    return config
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception as one short line."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 200 else text[:197] + "..."

@@ -1,0 +1,39 @@
+# EQ-learning on the goalie task (paper, section 4): 1-D angle sensor, 8 Gaussians plus
+# unification with the paper's parameters (eq. 33). The paper ends with four functions.
+env:
+  id: eqsb3/Goalie-v0           # the goalie: angle between ball and goal, 5 lateral actions
+  kwargs: {}                    # e.g. {sensor_noise: 5.0, fast_speed: 0.05}
+  n_envs: 1
+algo:
+  name: eq
+  policy: RBFPolicy
+  kwargs:
+    learning_rate: 0.25         # alpha
+    gamma: 0.99                 # discount
+    temperature: 0.1            # T of the Boltzmann rule (eq. 27)
+  policy_kwargs:
+    basis: gaussian             # eq. 5
+    grid: [8]                   # 8 initial basis functions over [0, 360) degrees
+budget:
+  n_episodes: 300               # trials (shots)
+seeds: [0]
+callbacks:
+  unification:
+    enabled: true
+    a: 1.0                      # eq. 33
+    b: 0.5
+    beta: 0.1
+    threshold: 0.25
+    count_on: reward            # S advances on rewarded steps (the goalie is rewarded often)
+  checkpoint:
+    save_freq: 10000            # env steps between checkpoints
+  evaluation:
+    at_trials: [10, 20, 50, 100, 200, 300]  # evaluation points (trials)
+    n_episodes: 100             # random shots per point
+    seed: 12345                 # the same shots at every point, for every run
+    rules: [greedy, stochastic] # argmax, and the Boltzmann draw of eq. 27
+    n_envs: 10
+logging:
+  tensorboard: true
+  progress_bar: auto
+  log_interval: 1               # episodes between two rollout/* points

@@ -1,0 +1,192 @@
+"""``python -m eqsb3.enjoy``: watch a trained agent and measure its steps to the goal.
+
+::
+
+    python -m eqsb3.enjoy --run runs/ball_eq/eq_seed0_20250101-120000
+    python -m eqsb3.enjoy --run RUN --episodes 20 --stochastic --seed 3
+    python -m eqsb3.enjoy --run RUN --episodes 3 --video ball.gif     # or ball.mp4
+
+The model class comes from the run's config.yaml (``algo.name``), the env from its
+``env.id`` and ``env.kwargs``. The episodes are measured by the same protocol as training's
+evaluations (:mod:`eqsb3.evaluation`): ``--deterministic`` (the default) is the greedy rule,
+``--stochastic`` the algorithm's own draw (for EQ the Boltzmann rule of eq. 27), seeded.
+``--video`` records the envs' ``rgb_array`` rendering with imageio (the ``video`` extra:
+``pip install 'eqsb3[video]'``; ``.mp4`` also needs its ``imageio-ffmpeg``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm
+from eqsb3.evaluation import evaluate, make_eval_env
+
+PROG = "eqsb3.enjoy"
+VIDEO_FORMATS = (".gif", ".mp4")
+
+
+class FrameRecorder(gym.Wrapper):
+    """Keeps the ``rgb_array`` frame after every reset and step, one list per episode.
+
+    :param env: an env made with ``render_mode="rgb_array"``
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.episodes: list[list[np.ndarray]] = []
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self.episodes.append([np.asarray(self.env.render())])
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        result = self.env.step(action)
+        self.episodes[-1].append(np.asarray(self.env.render()))
+        return result  # type: ignore[return-value]
+
+
+def check_video_support(path: str) -> None:
+    """Check that ``--video PATH`` can be written, before anything runs.
+
+    :param path: the video file
+    :raises ConfigError: on an unknown extension or a missing imageio (the ``video`` extra)
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in VIDEO_FORMATS:
+        raise ConfigError("--video", f"expected a .gif or .mp4 file, found {path!r}")
+    needed = ["imageio"] + (["imageio_ffmpeg"] if suffix == ".mp4" else [])
+    for module in needed:
+        if importlib.util.find_spec(module) is None:
+            raise ConfigError(
+                "--video",
+                f"expected {module} to be installed for {suffix} videos: pip install 'eqsb3[video]'",
+            )
+
+
+def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> None:
+    """Write frames as a GIF (imageio's pillow plugin) or an MP4 (imageio-ffmpeg).
+
+    :param path: ``.gif`` or ``.mp4`` file
+    :param frames: RGB images of equal shape (H, W, 3), uint8
+    :param fps: frames per second
+    """
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".gif":
+        import imageio.v3 as iio
+
+        iio.imwrite(path, np.stack(frames), extension=".gif", duration=int(1000 / fps), loop=0)
+        return
+    with imageio.get_writer(path, fps=fps, macro_block_size=1) as writer:
+        for frame in frames:
+            # H.264 with yuv420p needs even sides: repeat the last row / column if odd
+            h, w = frame.shape[:2]
+            writer.append_data(np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge"))
+
+
+def load_run(run_dir: str | Path) -> Config:
+    """The config of a run folder.
+
+    :param run_dir: a folder written by ``python -m eqsb3.train``
+    :return: its resolved config
+    :raises ConfigError: when it is not a run folder
+    """
+    path = Path(run_dir) / "config.yaml"
+    if not path.is_file():
+        raise ConfigError("--run", f"expected a run folder with a config.yaml, found {str(run_dir)!r}")
+    return load_config(str(path))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser of ``python -m eqsb3.enjoy``.
+
+    :return: the parser
+    """
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Run a trained agent and print its steps to the goal."
+    )
+    parser.add_argument("--run", required=True, help="a run folder written by python -m eqsb3.train")
+    parser.add_argument("--model", help="the model file (default: <run>/model.zip; a checkpoint works too)")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes to run (default: 5)")
+    rule = parser.add_mutually_exclusive_group()
+    rule.add_argument(
+        "--deterministic",
+        dest="deterministic",
+        action="store_true",
+        default=True,
+        help="greedy actions (default)",
+    )
+    rule.add_argument(
+        "--stochastic",
+        dest="deterministic",
+        action="store_false",
+        help="the algorithm's stochastic rule (EQ: Boltzmann, eq. 27), seeded",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the placements and draws (default: 0)")
+    parser.add_argument("--video", metavar="FILE", help="record the episodes to a .gif or .mp4 file")
+    parser.add_argument("--fps", type=int, default=10, help="video frames per second (default: 10)")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m eqsb3.enjoy``.
+
+    :param argv: command-line arguments (default ``sys.argv[1:]``)
+    :return: exit status: 0, or 2 on a usage error
+    """
+    args = build_parser().parse_args(argv)
+    try:
+        if args.episodes < 1:
+            raise ConfigError("--episodes", f"expected a positive integer, found {args.episodes}")
+        if args.video is not None:
+            check_video_support(args.video)
+        config = load_run(args.run)
+        model_path = Path(args.model) if args.model else Path(args.run) / "model.zip"
+        if not model_path.is_file():
+            raise ConfigError("--model", f"expected a model .zip, found no file {str(model_path)!r}")
+        algo_cls = resolve_algorithm(config.algo.name)
+    except ConfigError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+
+    import eqsb3  # noqa: F401  (registers the paper's envs)
+
+    model = algo_cls.load(model_path, device=config.algo.device)
+    wrapper = FrameRecorder if args.video is not None else None
+    env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
+    rule = "greedy" if args.deterministic else "stochastic"
+    try:
+        result = evaluate(model, env, n_episodes=args.episodes, rule=rule, seed=args.seed)
+        frames: list[np.ndarray] = []
+        if args.video is not None:
+            recorder = env.envs[0]  # type: ignore[attr-defined]
+            for episode in recorder.episodes[: args.episodes]:  # the last reset starts an unplayed one
+                frames.extend(episode)
+    finally:
+        env.close()
+    success = "" if math.isnan(result.success_rate) else f", success {100 * result.success_rate:.0f}%"
+    print(
+        f"{PROG}: {args.run} ({config.algo.name}, {model_path.name}): {result.n_episodes} episodes, {rule}: "
+        f"mean steps to the goal {result.mean_steps_to_goal:.1f}{success}"
+    )
+    print("  episode lengths: " + " ".join(str(int(n)) for n in result.episode_lengths))
+    if args.video is not None:
+        write_video(args.video, frames, args.fps)
+        print(f"  video: {args.video} ({len(frames)} frames)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

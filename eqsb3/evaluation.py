@@ -1,0 +1,475 @@
+"""The paper's evaluation protocol: average steps to the goal after N trials.
+
+Section 3 of the paper measures "average steps to get the ball" after 10, 20, ... 200
+trials, each point over many random ball placements. Here:
+
+* :func:`evaluate` runs a model for ``n_episodes`` episodes (random placements) of an
+  evaluation env seeded with ``seed``, by one *action rule*:
+
+  - ``greedy``: ``predict(deterministic=True)``, what users and SB3's ``EvalCallback`` do;
+  - ``stochastic``: ``predict(deterministic=False)``; for EQ that is the paper's
+    Boltzmann rule (eq. 27), for DQN epsilon-greedy, for PPO/A2C a draw from the policy.
+    The draws are seeded with ``seed`` (Python, NumPy and torch global generators and the
+    model's action space), and the generators' states are restored afterwards, so an
+    evaluation never changes the course of training.
+
+  It is built on SB3's :func:`~stable_baselines3.common.evaluation.evaluate_policy`
+  (``return_episode_rewards=True`` gives each episode's length from its ``Monitor``) and
+  reads success from ``info["is_success"]`` at the end of each episode.
+* **Steps to the goal** of an episode is its length when it succeeded. A failed episode
+  counts as the env's time limit (``max_episode_steps``) whatever its length: the agent
+  did not reach the goal within the limit, and an early failure must not look faster
+  than a late success. For the ball task a failure only ends at the time limit, so this
+  is simply the episode length there. When the env reports no ``is_success`` at all,
+  steps to the goal is the episode length and the success rate is NaN.
+* Every evaluation reseeds the evaluation env with the same ``seed``: all evaluations
+  (every point of a curve, every algorithm, every training seed) see the same
+  placements, which makes the comparisons paired.
+* :class:`TrialEvalCallback` is an :class:`~stable_baselines3.common.callbacks.EvalCallback`
+  that evaluates after given numbers of trials and/or every k steps, by each rule, logs
+  ``eval/mean_steps_to_goal``, ``eval/success_rate``, ``eval/mean_reward`` (greedy rule;
+  the stochastic rule adds the same tags with a ``_stochastic`` suffix) and appends one
+  row per rule to ``evaluations.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import random
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, sync_envs_normalization
+
+from eqsb3.callbacks import TrialCounterMixin
+
+Rule = Literal["greedy", "stochastic"]
+RULES: tuple[str, ...] = ("greedy", "stochastic")
+CSV_FIELDS: tuple[str, ...] = (
+    "trials",
+    "timesteps",
+    "rule",
+    "n_episodes",
+    "mean_steps_to_goal",
+    "std_steps_to_goal",
+    "success_rate",
+    "mean_reward",
+    "std_reward",
+    "mean_episode_length",
+)
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """Per-episode outcome of one evaluation.
+
+    :param rule: ``greedy`` or ``stochastic``
+    :param episode_lengths: each episode's length in steps
+    :param episode_rewards: each episode's undiscounted return
+    :param successes: each episode's ``info["is_success"]`` at its end, or ``None`` when
+        the env does not report it
+    :param time_limit: the env's ``max_episode_steps`` (``None`` if it has none)
+    """
+
+    rule: str
+    episode_lengths: np.ndarray
+    episode_rewards: np.ndarray
+    successes: np.ndarray | None
+    time_limit: int | None
+
+    @property
+    def n_episodes(self) -> int:
+        """Number of episodes evaluated."""
+        return len(self.episode_lengths)
+
+    @property
+    def steps_to_goal(self) -> np.ndarray:
+        """Steps to the goal per episode: the length of a success, the time limit for a
+        failure (see the module docstring)."""
+        lengths = self.episode_lengths.astype(np.float64)
+        if self.successes is None or self.time_limit is None:
+            return lengths
+        return np.where(self.successes, lengths, float(self.time_limit))
+
+    @property
+    def mean_steps_to_goal(self) -> float:
+        """Mean steps to the goal over the episodes."""
+        return float(np.mean(self.steps_to_goal))
+
+    @property
+    def std_steps_to_goal(self) -> float:
+        """Standard deviation of steps to the goal over the episodes."""
+        return float(np.std(self.steps_to_goal))
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of successful episodes (NaN when the env reports no success)."""
+        if self.successes is None:
+            return math.nan
+        return float(np.mean(self.successes))
+
+    @property
+    def mean_reward(self) -> float:
+        """Mean undiscounted return."""
+        return float(np.mean(self.episode_rewards))
+
+    def row(self, trials: int | None, timesteps: int) -> dict[str, Any]:
+        """One ``evaluations.csv`` row.
+
+        :param trials: trials trained when evaluated (``None`` if unknown)
+        :param timesteps: env steps trained when evaluated
+        :return: a mapping with the keys of :data:`CSV_FIELDS`
+        """
+        return {
+            "trials": "" if trials is None else trials,
+            "timesteps": timesteps,
+            "rule": self.rule,
+            "n_episodes": self.n_episodes,
+            "mean_steps_to_goal": self.mean_steps_to_goal,
+            "std_steps_to_goal": self.std_steps_to_goal,
+            "success_rate": self.success_rate,
+            "mean_reward": self.mean_reward,
+            "std_reward": float(np.std(self.episode_rewards)),
+            "mean_episode_length": float(np.mean(self.episode_lengths)),
+        }
+
+
+class FunctionPolicy:
+    """Adapt a function ``obs -> action`` (e.g. :func:`envs.scripted.ball_scripted_policy`)
+    to SB3's ``predict``, so a hand-written policy is measured by the same protocol.
+
+    :param fn: maps one observation to one action
+    """
+
+    def __init__(self, fn: Any) -> None:
+        self.fn = fn
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Actions for a batch of observations (SB3's ``PolicyPredictor`` protocol).
+
+        :param observation: observations, shape (n_envs, ...)
+        :param state: unused
+        :param episode_start: unused
+        :param deterministic: unused (the function decides)
+        :return: ``(actions, None)``
+        """
+        return np.array([self.fn(obs) for obs in observation]), None
+
+
+def make_eval_env(
+    env_id: str, env_kwargs: dict[str, Any] | None = None, n_envs: int = 1, seed: int = 0, **make_kwargs: Any
+) -> VecEnv:
+    """An evaluation env: ``n_envs`` Monitor-wrapped copies in a :class:`DummyVecEnv`.
+
+    :param env_id: a registered Gymnasium id
+    :param env_kwargs: kwargs of ``gymnasium.make``
+    :param n_envs: copies stepped together (copy ``i`` is seeded with ``seed + i``)
+    :param seed: seed of the placements
+    :param make_kwargs: further arguments of SB3's ``make_vec_env`` (``wrapper_class``, ...)
+    :return: the vectorized env
+    """
+    return make_vec_env(
+        env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv, **make_kwargs
+    )
+
+
+def time_limit_of(env: VecEnv) -> int | None:
+    """The time limit (``spec.max_episode_steps``) of a vectorized env's first copy.
+
+    :param env: a vectorized env
+    :return: the limit, or ``None``
+    """
+    try:
+        spec = env.get_attr("spec", indices=0)[0]
+    except (AttributeError, IndexError):
+        return None
+    return getattr(spec, "max_episode_steps", None)
+
+
+@contextmanager
+def seeded_rngs(seed: int, model: Any = None) -> Iterator[None]:
+    """Seed every generator an action draw may use, and put them back on exit, so that what
+    runs inside is reproducible and leaves training's random streams untouched.
+
+    Seeded: Python's, NumPy's and torch's global generators, ``model.action_space`` (DQN's
+    random actions) and a NumPy ``Generator`` held by the policy as ``policy.rng`` (EQ's
+    Boltzmann draws, eq. 27), which is swapped for a fresh seeded one and restored after.
+
+    :param seed: the seed
+    :param model: the algorithm whose own generators to seed too (``None``: globals only)
+    """
+    py_state, np_state, torch_state = random.getstate(), np.random.get_state(), torch.get_rng_state()
+    space = getattr(model, "action_space", None)
+    space_state = space.np_random.bit_generator.state if isinstance(space, gym.spaces.Space) else None
+    policy = getattr(model, "policy", model)
+    policy_rng = getattr(policy, "rng", None)
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    if space_state is not None:
+        space.seed(seed)
+    if isinstance(policy_rng, np.random.Generator):
+        policy.rng = np.random.default_rng(seed)
+    try:
+        yield
+    finally:
+        random.setstate(py_state)
+        np.random.set_state(np_state)
+        torch.set_rng_state(torch_state)
+        if space_state is not None:
+            space.np_random.bit_generator.state = space_state
+        if isinstance(policy_rng, np.random.Generator):
+            policy.rng = policy_rng
+
+
+def evaluate(
+    model: BaseAlgorithm | Any,
+    env: VecEnv | gym.Env,
+    n_episodes: int = 100,
+    rule: Rule = "greedy",
+    seed: int | None = 0,
+) -> EvaluationResult:
+    """Evaluate a model by the paper's protocol (see the module docstring).
+
+    :param model: anything with SB3's ``predict`` (an algorithm or a policy)
+    :param env: the evaluation env, Monitor-wrapped (as :func:`make_eval_env` makes it);
+        a plain ``gym.Env`` is wrapped in a :class:`DummyVecEnv`
+    :param n_episodes: episodes (random placements)
+    :param rule: ``greedy`` (``deterministic=True``) or ``stochastic`` (``deterministic=False``)
+    :param seed: reseeds the env (placements) and the random draws; ``None`` continues the
+        env's and generators' current streams
+    :return: the per-episode outcome
+    """
+    if rule not in RULES:
+        raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
+    if not isinstance(env, VecEnv):
+        env = DummyVecEnv([lambda: env])  # type: ignore[list-item, return-value]
+    successes: list[bool] = []
+    seen_success_key = False
+
+    def on_step(locals_: dict[str, Any], _globals: dict[str, Any]) -> None:
+        nonlocal seen_success_key
+        if locals_["done"]:
+            flag = locals_["info"].get("is_success")
+            if flag is not None:
+                seen_success_key = True
+            successes.append(bool(flag))
+
+    def run() -> tuple[list[float], list[int]]:
+        if seed is not None:
+            env.seed(seed)
+        return evaluate_policy(  # type: ignore[return-value]
+            model,
+            env,
+            n_eval_episodes=n_episodes,
+            deterministic=rule == "greedy",
+            return_episode_rewards=True,
+            callback=on_step,
+        )
+
+    if seed is None:
+        rewards, lengths = run()
+    else:
+        with seeded_rngs(seed, model):
+            rewards, lengths = run()
+    return EvaluationResult(
+        rule=rule,
+        episode_lengths=np.asarray(lengths, dtype=np.int64),
+        episode_rewards=np.asarray(rewards, dtype=np.float64),
+        successes=np.asarray(successes, dtype=bool) if seen_success_key else None,
+        time_limit=time_limit_of(env),
+    )
+
+
+def evaluate_rules(
+    model: BaseAlgorithm | Any,
+    env: VecEnv | gym.Env,
+    n_episodes: int = 100,
+    rules: Sequence[Rule] = ("greedy", "stochastic"),
+    seed: int | None = 0,
+) -> dict[str, EvaluationResult]:
+    """:func:`evaluate` by each rule, on the same placements.
+
+    :param model: anything with SB3's ``predict``
+    :param env: the evaluation env
+    :param n_episodes: episodes per rule
+    :param rules: the action rules
+    :param seed: as for :func:`evaluate`
+    :return: results by rule
+    """
+    return {rule: evaluate(model, env, n_episodes, rule, seed) for rule in rules}
+
+
+def append_rows(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Append rows to an evaluations CSV, writing its header first when it is new.
+
+    :param path: the CSV file
+    :param rows: mappings with the keys of :data:`CSV_FIELDS`
+    """
+    new = not path.exists() or path.stat().st_size == 0
+    with open(path, "a", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(CSV_FIELDS))
+        if new:
+            writer.writeheader()
+        writer.writerows(rows)
+        fh.flush()
+
+
+def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
+    """Read an ``evaluations.csv`` back, with numbers parsed.
+
+    :param path: the CSV file
+    :return: one mapping per row (``trials`` is ``None`` where it was not known)
+    """
+    out = []
+    with open(path, newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            parsed: dict[str, Any] = dict(row)
+            parsed["trials"] = int(row["trials"]) if row["trials"] else None
+            for key in ("timesteps", "n_episodes"):
+                parsed[key] = int(row[key])
+            for key in CSV_FIELDS[4:]:
+                parsed[key] = float(row[key])
+            out.append(parsed)
+    return out
+
+
+def tag_suffix(rule: str, primary: str) -> str:
+    """TensorBoard tag suffix of a rule: none for the primary rule, ``_<rule>`` otherwise.
+
+    :param rule: the rule
+    :param primary: the rule logged under the bare ``eval/*`` tags
+    :return: the suffix
+    """
+    return "" if rule == primary else f"_{rule}"
+
+
+class TrialEvalCallback(TrialCounterMixin, EvalCallback):
+    """Evaluate by the paper's protocol after given trial counts and/or every k steps.
+
+    Evaluations after ``N`` trials run one step after trial ``N`` ends (see
+    :mod:`eqsb3.callbacks`), so the model has learned from all ``N`` trials. With several
+    training envs a step can finish several trials; the row then records the actual count.
+    ``eval/*`` tags go to the model's logger; rows are appended to ``csv_path``.
+
+    :param eval_env: the evaluation env (see :func:`make_eval_env`)
+    :param at_trials: trial counts to evaluate after
+    :param every_steps: also evaluate every this many env steps (``None``: never)
+    :param n_eval_episodes: episodes (placements) per rule
+    :param rules: action rules to evaluate; the first ``greedy`` one (else the first) gets
+        the bare ``eval/*`` tags
+    :param seed: seed of every evaluation (see :func:`evaluate`)
+    :param csv_path: the evaluations CSV (``None``: no file)
+    :param final: evaluate when training ends unless that step was just evaluated
+    :param initial_trials: trials already done (when resuming)
+    :param verbose: 1 prints each evaluation
+    """
+
+    def __init__(
+        self,
+        eval_env: VecEnv | gym.Env,
+        at_trials: Sequence[int] | None = (10, 20, 30, 40, 50, 100, 150, 200),
+        every_steps: int | None = None,
+        n_eval_episodes: int = 100,
+        rules: Sequence[Rule] = ("greedy", "stochastic"),
+        seed: int = 12345,
+        csv_path: str | Path | None = None,
+        final: bool = True,
+        initial_trials: int = 0,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(eval_env, n_eval_episodes=n_eval_episodes, eval_freq=0, verbose=verbose, warn=False)
+        self.at_trials = sorted(set(at_trials or ()))
+        self.every_steps = every_steps
+        self.rules = list(rules)
+        self.primary = "greedy" if "greedy" in self.rules else self.rules[0]
+        self.seed = seed
+        self.csv_path = Path(csv_path) if csv_path is not None else None
+        self.final = final
+        self.n_trials = initial_trials
+        self._next_target = sum(1 for n in self.at_trials if n <= initial_trials)
+        self._pending = False
+        self._next_step_eval: int | None = None
+        self.last_eval_timesteps: int | None = None
+        self.last_results: dict[str, EvaluationResult] = {}
+        self.history: list[dict[str, Any]] = []
+
+    def _init_callback(self) -> None:
+        # EvalCallback's warns when training and eval envs differ in type (subproc vs
+        # dummy), which is intended here; only the CSV folder is needed.
+        if self.csv_path is not None:
+            self.csv_path.parent.mkdir(parents=True, exist_ok=True)
+        if self.every_steps:
+            self._next_step_eval = (self.model.num_timesteps // self.every_steps + 1) * self.every_steps
+
+    def _on_step(self) -> bool:
+        due = self._pending
+        self._pending = False
+        if self._count_trials():
+            while (
+                self._next_target < len(self.at_trials) and self.n_trials >= self.at_trials[self._next_target]
+            ):
+                self._next_target += 1
+                self._pending = True
+        if self._next_step_eval is not None and self.num_timesteps >= self._next_step_eval:
+            while self._next_step_eval <= self.num_timesteps:
+                self._next_step_eval += self.every_steps  # type: ignore[operator]
+            due = True
+        if due:
+            self.evaluate_now()
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._pending or (self.final and self.last_eval_timesteps != self.model.num_timesteps):
+            self.num_timesteps = self.model.num_timesteps
+            self.evaluate_now()
+
+    def evaluate_now(self) -> dict[str, EvaluationResult]:
+        """Evaluate the model now by every rule, log the ``eval/*`` tags, append to the CSV.
+
+        :return: results by rule
+        """
+        if self.model.get_vec_normalize_env() is not None:
+            sync_envs_normalization(self.training_env, self.eval_env)
+        results = evaluate_rules(self.model, self.eval_env, self.n_eval_episodes, self.rules, self.seed)  # type: ignore[arg-type]
+        rows = [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
+        if self.csv_path is not None:
+            append_rows(self.csv_path, rows)
+        for rule, result in results.items():
+            suffix = tag_suffix(rule, self.primary)
+            self.logger.record(f"eval/mean_steps_to_goal{suffix}", result.mean_steps_to_goal)
+            self.logger.record(f"eval/mean_reward{suffix}", result.mean_reward)
+            if result.successes is not None:
+                self.logger.record(f"eval/success_rate{suffix}", result.success_rate)
+            if self.verbose >= 1:
+                print(
+                    f"Eval after {self.n_trials} trials ({self.num_timesteps} steps), {rule}: "
+                    f"steps to goal {result.mean_steps_to_goal:.1f}, success {result.success_rate:.2f}"
+                )
+        self.logger.record("eval/trials", self.n_trials)
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(self.num_timesteps)
+        primary = results[self.primary]
+        self.last_mean_reward = primary.mean_reward
+        self.best_mean_reward = max(self.best_mean_reward, primary.mean_reward)
+        self.last_eval_timesteps = self.num_timesteps
+        self.last_results = results
+        self.history.extend(rows)
+        return results

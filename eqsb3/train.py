@@ -1,0 +1,648 @@
+"""``python -m eqsb3.train``: one trainer for EQ, Q-learning and every SB3 baseline.
+
+::
+
+    python -m eqsb3.train                                 # the shipped ball_eq config
+    python -m eqsb3.train --config configs/ball_dqn.yaml  # a config file (or a shipped name: ball_dqn)
+    python -m eqsb3.train --config ball_eq --seed 0 1 2 --set budget.n_episodes=50 --log-dir runs
+    python -m eqsb3.train --resume runs/ball_eq/eq_seed0_20250101-120000/checkpoints/model_5000_steps.zip
+
+Each run (one per seed, one after another) gets a folder
+``<log-dir>/<config name>/<algo>_seed<N>_<timestamp>/`` holding::
+
+    config.yaml        the resolved config of this run (seeds: [N]); re-run it with --config
+    status.json        running / completed / interrupted / failed, steps, trials, final evaluation
+    events.out.tfevents.*   TensorBoard (rollout/*, eval/*, eq/*, train/*, time/*)
+    progress.csv       the same scalars as CSV (SB3's logger)
+    evaluations.csv    the paper's protocol per evaluation and action rule (see eqsb3.evaluation)
+    model.zip          the final model (also written on Ctrl-C)
+    unification.npz    EQ with unification: the S matrix (UnificationCallback.save)
+    checkpoints/       model_<steps>_steps.zip (+ .json with the trial count, + unification)
+
+``--resume CHECKPOINT`` (the same as ``--set resume=CHECKPOINT``) continues training from a
+checkpoint (or a run folder: its newest checkpoint, else its model.zip) in a new run
+folder, with that run's config.yaml unless ``--config`` is given; the step and trial
+counters, the TensorBoard x axis and the budget continue from the checkpoint.
+
+Config errors are reported before anything runs as one line on stderr,
+``eqsb3.train: error: <key>: <what was expected, what was found>``, with exit status 2.
+Ctrl-C stops training, saves model.zip and marks the run ``interrupted`` in status.json;
+the exit status is then 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import copy
+import dataclasses
+import json
+import math
+import os
+import shutil
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from eqsb3.callbacks import (
+    RunCheckpointCallback,
+    StopTrainingOnMaxTrials,
+    TrialCounter,
+    TrialProgressBarCallback,
+    progress_bar_available,
+    write_json_atomic,
+    write_text_atomic,
+)
+from eqsb3.config import (
+    Config,
+    ConfigError,
+    check_config,
+    dump_config,
+    load_config,
+    resolve_algorithm,
+    resolve_resume,
+)
+from eqsb3.evaluation import EvaluationResult, TrialEvalCallback, make_eval_env, time_limit_of
+
+PROG = "eqsb3.train"
+EXIT_CONFIG_ERROR = 2
+EXIT_INTERRUPTED = 130
+
+
+@dataclasses.dataclass
+class RunResult:
+    """What one run left behind.
+
+    :param run_dir: the run folder
+    :param status: ``completed`` or ``interrupted``
+    :param timesteps: env steps trained (including those before a resume)
+    :param trials: trials (episodes over all envs) trained
+    :param evaluations: the last evaluation by rule (empty without evaluation)
+    :param evaluated_after: trials trained at that evaluation
+    :param n_basis: EQ's number of basis functions at the end (``None`` for other algorithms)
+    :param wall_time: seconds spent in this run
+    """
+
+    run_dir: Path
+    status: str
+    timesteps: int
+    trials: int
+    evaluations: dict[str, EvaluationResult]
+    evaluated_after: int | None
+    n_basis: int | None
+    wall_time: float
+
+
+# ----------------------------------------------------------------------------- helpers
+def algo_label(config: Config) -> str:
+    """The algorithm's part of a run-folder name: the short name, or the class name.
+
+    :param config: a config
+    :return: e.g. ``eq``, ``dqn``, ``myalgo``
+    """
+    name = config.algo.name
+    return name.rsplit(":", 1)[-1].lower() if ":" in name else name
+
+
+def make_run_dir(log_dir: str | Path, config: Config, seed: int) -> Path:
+    """Create ``<log_dir>/<name>/<algo>_seed<N>_<timestamp>/`` (a suffix keeps it unique).
+
+    :param log_dir: the log folder
+    :param config: the config (its ``name`` and algorithm)
+    :param seed: the run's seed
+    :return: the new, empty folder
+    """
+    assert config.name is not None
+    base = Path(log_dir) / config.name
+    base.mkdir(parents=True, exist_ok=True)
+    stem = f"{algo_label(config)}_seed{seed}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    for i in range(1000):
+        path = base / (stem if i == 0 else f"{stem}-{i}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"could not create a unique run folder under {base}")  # pragma: no cover
+
+
+def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
+    """Decide whether to show SB3's progress bar.
+
+    :param setting: ``logging.progress_bar``: ``auto``, True or False
+    :param stream: the stream the bar draws on (default ``sys.stderr``)
+    :return: True to show it. ``auto`` is on in a terminal unless ``CI`` is set; without
+        ``tqdm`` and ``rich`` it is off, with a notice on stderr when it was asked for
+        (True, or ``auto`` in a terminal)
+    """
+    stream = sys.stderr if stream is None else stream
+    if setting is False:
+        return False
+    if setting == "auto":
+        ci = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+        if ci or not (hasattr(stream, "isatty") and stream.isatty()):
+            return False
+    if not progress_bar_available():
+        print(
+            f"{PROG}: notice: no progress bar: it needs tqdm and rich (pip install tqdm rich); "
+            "set logging.progress_bar=false to silence this",
+            file=sys.stderr,
+        )
+        return False
+    return True
+
+
+def make_env(config: Config, seed: int) -> VecEnv:
+    """The training env: SB3's ``make_vec_env`` (Monitor-wrapped copies, seeded ``seed + i``).
+
+    :param config: the config
+    :param seed: the run's seed
+    :return: the vectorized env
+    """
+    vec_env_cls = SubprocVecEnv if config.env.vec_env == "subproc" else DummyVecEnv
+    return make_vec_env(
+        config.env.id,
+        n_envs=config.env.n_envs,
+        seed=seed,
+        env_kwargs=config.env.kwargs,
+        vec_env_cls=vec_env_cls,
+    )
+
+
+def _trials_at(checkpoint: Path) -> int:
+    """Trials done when ``checkpoint`` was written: from its ``.json`` sidecar, or from the
+    ``status.json`` of the run a final ``model.zip`` belongs to; else 0."""
+    for path in (checkpoint.with_suffix(".json"), checkpoint.parent / "status.json"):
+        if path.is_file():
+            try:
+                return int(json.loads(path.read_text())["trials"])
+            except (ValueError, KeyError, TypeError):
+                continue
+    return 0
+
+
+def _sidecar(checkpoint: Path, kind: str, extension: str) -> Path:
+    """``<prefix>_<kind><N>_steps.<ext>`` beside a ``<prefix>_<N>_steps.zip`` checkpoint, or
+    ``<kind>.<ext>`` beside a run's ``model.zip``."""
+    stem = checkpoint.stem
+    if stem.endswith("_steps") and "_" in stem[: -len("_steps")]:
+        prefix, steps = stem[: -len("_steps")].rsplit("_", 1)
+        return checkpoint.with_name(f"{prefix}_{kind}{steps}_steps.{extension}")
+    return checkpoint.with_name(f"{kind.rstrip('_')}.{extension}")
+
+
+def _save_model(model: BaseAlgorithm, path: Path) -> None:
+    """Save through a temporary zip renamed over ``path``."""
+    tmp = path.with_name(f".{path.stem}.tmp.zip")
+    model.save(tmp)
+    os.replace(tmp, path)
+
+
+def _close(env: VecEnv | None) -> None:
+    if env is None:
+        return
+    with contextlib.suppress(OSError, EOFError):  # subprocess workers already gone after a Ctrl-C
+        env.close()
+
+
+# ----------------------------------------------------------------------------- one run
+def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, int]:
+    """Construct the algorithm, or load it from ``config.resume``.
+
+    :param config: a checked config
+    :param env: the training env
+    :param seed: the run's seed
+    :return: ``(model, trials already done)``
+    :raises ConfigError: when the constructor rejects the config's kwargs
+    """
+    algo_cls = resolve_algorithm(config.algo.name)
+    try:
+        if config.resume is not None:
+            checkpoint = resolve_resume(config.resume)
+            model = algo_cls.load(checkpoint, env=env, device=config.algo.device, print_system_info=False)
+            model.set_random_seed(seed)
+            buffer = _sidecar(checkpoint, "replay_buffer_", "pkl")
+            if buffer.is_file() and hasattr(model, "load_replay_buffer"):
+                model.load_replay_buffer(buffer)
+            return model, _trials_at(checkpoint)
+        model = algo_cls(
+            config.algo.policy,
+            env,
+            seed=seed,
+            verbose=config.logging.verbose,
+            device=config.algo.device,
+            policy_kwargs=copy.deepcopy(config.algo.policy_kwargs) or None,
+            **copy.deepcopy(config.algo.kwargs),
+        )
+    except (ValueError, TypeError, AssertionError) as exc:
+        key = "resume" if config.resume is not None else "algo"
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        raise ConfigError(
+            key, f"expected values {algo_cls.__name__} accepts, found an error: {text}"
+        ) from None
+    return model, 0
+
+
+def build_callbacks(
+    config: Config, run_dir: Path, initial_trials: int, checkpoint: Path | None
+) -> tuple[list[BaseCallback], dict[str, Any]]:
+    """The run's callbacks, in the order SB3 calls them.
+
+    Unification first (it is part of EQ's update), then the trial counter, evaluation,
+    the trial budget, checkpoints and the progress bar.
+
+    :param config: the config
+    :param run_dir: the run folder
+    :param initial_trials: trials already done (when resuming)
+    :param checkpoint: the checkpoint resumed from (its unification state is loaded)
+    :return: the callbacks, and the named ones (``unification``, ``counter``, ``evaluation``)
+    """
+    named: dict[str, Any] = {}
+    callbacks: list[BaseCallback] = []
+    verbose = config.logging.verbose
+    uni = config.callbacks.unification
+    if uni.enabled:
+        from eqsb3.unification import UnificationCallback
+
+        kwargs = dict(
+            a=uni.a,
+            b=uni.b,
+            beta=uni.beta,
+            threshold=uni.threshold,
+            count_on=uni.count_on,
+            min_basis=uni.min_basis,
+            log_figure=uni.log_figure and config.logging.tensorboard,
+            verbose=verbose,
+        )
+        for name in ("weight_rule", "temperature"):  # None: the callback's own default
+            if getattr(uni, name) is not None:
+                kwargs[name] = getattr(uni, name)
+        try:
+            unification = UnificationCallback(**kwargs)  # type: ignore[arg-type]
+        except (ValueError, TypeError) as exc:
+            text = " ".join(str(exc).split())
+            raise ConfigError(
+                "callbacks.unification",
+                f"expected values UnificationCallback accepts, found an error: {text}",
+            ) from None
+        if checkpoint is not None:
+            state = _sidecar(checkpoint, "unification_", "npz")
+            if state.is_file():
+                unification.load(state)
+        callbacks.append(unification)
+        named["unification"] = unification
+    counter = TrialCounter(initial_trials)
+    callbacks.append(counter)
+    named["counter"] = counter
+    ev = config.callbacks.evaluation
+    if ev.enabled:
+        eval_env = make_eval_env(config.env.id, config.env.kwargs, n_envs=ev.n_envs, seed=ev.seed)
+        evaluation = TrialEvalCallback(
+            eval_env,
+            at_trials=ev.at_trials,
+            every_steps=ev.every_steps,
+            n_eval_episodes=ev.n_episodes,
+            rules=ev.rules,  # type: ignore[arg-type]
+            seed=ev.seed,
+            csv_path=run_dir / "evaluations.csv",
+            final=ev.final,
+            initial_trials=initial_trials,
+            verbose=verbose,
+        )
+        callbacks.append(evaluation)
+        named["evaluation"] = evaluation
+    if config.budget.n_episodes is not None:
+        callbacks.append(StopTrainingOnMaxTrials(config.budget.n_episodes, initial_trials, verbose=verbose))
+    ck = config.callbacks.checkpoint
+    if ck.enabled:
+        callbacks.append(
+            RunCheckpointCallback(
+                ck.save_freq,
+                str(run_dir / "checkpoints"),
+                n_envs=config.env.n_envs,
+                unification=named.get("unification"),
+                initial_trials=initial_trials,
+                save_replay_buffer=ck.save_replay_buffer,
+                verbose=verbose,
+            )
+        )
+    if want_progress_bar(config.logging.progress_bar):
+        if config.budget.n_episodes is not None and config.budget.n_timesteps is None:
+            callbacks.append(TrialProgressBarCallback(config.budget.n_episodes, initial_trials))
+        else:
+            callbacks.append(ProgressBarCallback())
+    return callbacks, named
+
+
+def total_timesteps(config: Config, model: BaseAlgorithm, trials_done: int) -> int:
+    """The ``total_timesteps`` to pass to ``learn`` (counted from the model's current steps).
+
+    With only a trial budget this is an upper bound (every remaining trial at the time
+    limit, plus one step for stopping one step late); the trial budget stops training.
+
+    :param config: the config
+    :param model: the model (its ``num_timesteps``, env and time limit)
+    :param trials_done: trials already done
+    :return: steps still to go
+    """
+    budget = config.budget
+    done = model.num_timesteps
+    if budget.n_timesteps is not None:
+        return max(budget.n_timesteps - done, 0)
+    assert budget.n_episodes is not None and model.env is not None
+    n_envs = model.env.num_envs
+    limit = time_limit_of(model.env)
+    assert limit is not None, "check_config guarantees a time limit or n_timesteps"
+    remaining = max(budget.n_episodes - trials_done, 0)
+    return (math.ceil(remaining / n_envs) * limit + 1) * n_envs
+
+
+def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
+    """Train one seed of a checked config in its own run folder.
+
+    A constructor that rejects the config (the algorithm's, a callback's) leaves no run
+    folder behind. A Ctrl-C (``KeyboardInterrupt``) during
+    training still saves model.zip and marks the run ``interrupted``; any other error marks
+    it ``failed`` and propagates.
+
+    :param config: a config that passed :func:`~eqsb3.config.check_config`
+    :param seed: the seed of this run
+    :param log_dir: the log folder
+    :return: what the run left behind (``status`` is ``interrupted`` after Ctrl-C)
+    :raises ConfigError: when the algorithm or a callback rejects its arguments (no run
+        folder is left)
+    """
+    started = time.time()
+    run_config = copy.deepcopy(config)
+    run_config.seeds = [seed]
+    if run_config.resume is not None:
+        run_config.resume = str(Path(run_config.resume).resolve())
+    checkpoint = resolve_resume(run_config.resume) if run_config.resume is not None else None
+
+    env = make_env(run_config, seed)
+    try:
+        model, initial_trials = build_model(run_config, env, seed)
+    except BaseException:
+        _close(env)
+        raise
+    run_dir = make_run_dir(log_dir, run_config, seed)
+    try:
+        callbacks, named = build_callbacks(run_config, run_dir, initial_trials, checkpoint)
+    except BaseException:  # a config error found this late still leaves no run folder behind
+        _close(env)
+        shutil.rmtree(run_dir, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            run_dir.parent.rmdir()  # the config's folder, if this run was its first
+        raise
+    status = "failed"
+    try:
+        header = (
+            f"Resolved config of run {run_dir.name}; repeat it with\n"
+            f"python -m eqsb3.train --config {run_dir / 'config.yaml'}"
+        )
+        write_text_atomic(run_dir / "config.yaml", dump_config(run_config, header=header))
+        _write_status(run_dir, "running", run_config, seed, model, initial_trials, started)
+        formats = ["csv"]
+        if run_config.logging.tensorboard:
+            formats.append("tensorboard")
+        if run_config.logging.verbose >= 1:
+            formats.append("stdout")
+        model.set_logger(configure(str(run_dir), formats))
+        steps = total_timesteps(run_config, model, initial_trials)
+        print(
+            f"{PROG}: {run_config.name} seed {seed}: training {run_config.algo.name} on "
+            f"{run_config.env.id} -> {run_dir}",
+            flush=True,
+        )
+        model.learn(
+            total_timesteps=steps,
+            callback=CallbackList(callbacks),
+            log_interval=run_config.logging.log_interval,
+            reset_num_timesteps=checkpoint is None,
+            progress_bar=False,
+        )
+        status = "completed"
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break the save
+        try:
+            if status == "failed":
+                counter = named.get("counter")
+                trials = counter.n_trials if counter is not None else initial_trials
+                _write_status(run_dir, status, run_config, seed, model, trials, started)
+            else:
+                result = _finish(run_dir, status, run_config, seed, model, named, started)
+        finally:
+            _close(env)
+            evaluation = named.get("evaluation")
+            if evaluation is not None:
+                _close(evaluation.eval_env)
+            with contextlib.suppress(AttributeError):  # no logger yet after a very early Ctrl-C
+                model.logger.close()
+            signal.signal(signal.SIGINT, previous)
+    return result
+
+
+def _write_status(
+    run_dir: Path,
+    status: str,
+    config: Config,
+    seed: int,
+    model: BaseAlgorithm,
+    trials: int,
+    started: float,
+    extra: dict[str, Any] | None = None,
+) -> None:
+    data = {
+        "status": status,
+        "config": config.name,
+        "algo": config.algo.name,
+        "env": config.env.id,
+        "seed": seed,
+        "timesteps": int(model.num_timesteps),
+        "trials": trials,
+        "started": datetime.fromtimestamp(started).isoformat(timespec="seconds"),
+        "wall_time_s": round(time.time() - started, 3),
+        "resumed_from": config.resume,
+    }
+    data.update(extra or {})
+    write_json_atomic(run_dir / "status.json", data)
+
+
+def _finish(
+    run_dir: Path,
+    status: str,
+    config: Config,
+    seed: int,
+    model: BaseAlgorithm,
+    named: dict[str, Any],
+    started: float,
+) -> RunResult:
+    """Save the final model and state, write status.json and print the summary."""
+    counter = named.get("counter")
+    trials = counter.n_trials if counter is not None else 0
+    evaluation = named.get("evaluation")
+    results: dict[str, EvaluationResult] = dict(evaluation.last_results) if evaluation is not None else {}
+    n_basis = getattr(model.policy, "n_basis", None)
+    _save_model(model, run_dir / "model.zip")
+    unification = named.get("unification")
+    if unification is not None:
+        tmp = run_dir / ".unification.tmp.npz"
+        unification.save(tmp)
+        os.replace(tmp, run_dir / "unification.npz")
+    evaluated_after = (
+        evaluation.history[-1]["trials"] if evaluation is not None and evaluation.history else None
+    )
+    final = {
+        rule: {
+            "trials": evaluated_after,
+            "timesteps": evaluation.last_eval_timesteps,
+            "n_episodes": r.n_episodes,
+            "mean_steps_to_goal": r.mean_steps_to_goal,
+            "success_rate": None if math.isnan(r.success_rate) else r.success_rate,
+            "mean_reward": r.mean_reward,
+        }
+        for rule, r in results.items()
+    }
+    _write_status(
+        run_dir,
+        status,
+        config,
+        seed,
+        model,
+        trials,
+        started,
+        {"final_evaluation": final, "n_basis": int(n_basis) if n_basis is not None else None},
+    )
+    result = RunResult(
+        run_dir=run_dir,
+        status=status,
+        timesteps=int(model.num_timesteps),
+        trials=trials,
+        evaluations=results,
+        evaluated_after=evaluated_after,
+        n_basis=int(n_basis) if n_basis is not None else None,
+        wall_time=time.time() - started,
+    )
+    print(summary(result, config), flush=True)
+    return result
+
+
+def summary(result: RunResult, config: Config) -> str:
+    """The lines printed at the end of a run.
+
+    :param result: the run's result
+    :param config: its config
+    :return: a short multi-line text
+    """
+    lines = [
+        f"{PROG}: {config.name} seed {config.seeds[0]} {result.status}: {result.trials} trials, "
+        f"{result.timesteps} steps, {result.wall_time:.1f} s -> {result.run_dir}"
+    ]
+    if result.evaluations:
+        names = {
+            "greedy": "greedy",
+            "stochastic": "Boltzmann (eq. 27)" if result.n_basis is not None else "stochastic",
+        }
+        parts = []
+        for rule, r in result.evaluations.items():
+            success = "" if math.isnan(r.success_rate) else f", success {100 * r.success_rate:.0f}%"
+            parts.append(f"{names.get(rule, rule)} {r.mean_steps_to_goal:.1f}{success}")
+        n = next(iter(result.evaluations.values())).n_episodes
+        lines.append(
+            f"  mean steps to the goal after {result.evaluated_after} trials, over {n} placements: "
+            + "; ".join(parts)
+        )
+    if result.n_basis is not None:
+        lines.append(f"  basis functions: {result.n_basis}")
+    return "\n".join(lines)
+
+
+def train(config: Config, log_dir: str | Path = "runs") -> list[RunResult]:
+    """Run every seed of a checked config, one after another (stops after a Ctrl-C).
+
+    :param config: a config that passed :func:`~eqsb3.config.check_config`
+    :param log_dir: the log folder
+    :return: one result per run
+    """
+    results = []
+    for seed in config.seeds:
+        result = run(config, seed, log_dir)
+        results.append(result)
+        if result.status == "interrupted":
+            break
+    return results
+
+
+# ----------------------------------------------------------------------------- CLI
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser of ``python -m eqsb3.train``.
+
+    :return: the parser
+    """
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        usage="python -m eqsb3.train [--config FILE|NAME] [--seed N ...] [--set KEY=VALUE ...] "
+        "[--log-dir DIR] [--resume CHECKPOINT]",
+        description="Train EQ, Q-learning or an SB3 baseline from a YAML config.",
+        epilog="Shipped configs: ball_eq (the default), ball_qlearning, ball_dqn, goalie_eq, "
+        "goalie_qlearning, goalie_dqn.",
+    )
+    parser.add_argument(
+        "--config",
+        metavar="FILE|NAME",
+        help="a YAML config file or a shipped config's name (default: ball_eq)",
+    )
+    parser.add_argument("--seed", type=int, nargs="+", metavar="N", help="seeds to run (replaces seeds)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key (dotted for nested keys; the value is parsed as YAML); repeatable",
+    )
+    parser.add_argument("--log-dir", default="runs", help="where run folders go (default: runs)")
+    parser.add_argument(
+        "--resume",
+        metavar="CHECKPOINT",
+        help="continue from a checkpoint .zip or a run folder (same as --set resume=...)",
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m eqsb3.train``.
+
+    :param argv: command-line arguments (default ``sys.argv[1:]``)
+    :return: exit status: 0 done, 2 config error, 130 interrupted
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        config = load_config(args.config, overrides=args.set, seeds=args.seed, resume=args.resume)
+        check_config(config)
+        results = train(config, args.log_dir)
+    except ConfigError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_CONFIG_ERROR
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if results and results[-1].status == "interrupted":
+        return EXIT_INTERRUPTED
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
