@@ -1,5 +1,9 @@
 # EQ-learning on the ball-chasing task (paper, section 3): 4 x 4 Gaussian basis functions
-# plus unification, with the paper's parameters. The default of `python -m eqsb3.train`.
+# plus unification, with the paper's parameters (alpha, gamma, T, a, b, beta, th), in the
+# greedy-safe variant: the normalized output, optimistic initial values and a floor of 8
+# basis functions make the greedy policy (predict(deterministic=True), SB3's EvalCallback)
+# get the ball too. The paper-faithful variant is ball_eq_paper.yaml. README: "Greedy policy".
+# The default of `python -m eqsb3.train`.
 env:
   id: eqsb3/BallChase-v0        # the paper's ball task: 2-D camera view of the ball, 5 actions
   kwargs: {}                    # gymnasium.make kwargs, e.g. {sensor_noise: 0.05, fov_deg: 120}
@@ -14,8 +18,10 @@ algo:
   policy_kwargs:
     basis: gaussian             # eq. 5 (rectangular, eq. 4, is Q-learning)
     grid: [4, 4]                # 16 initial basis functions
+    normalize_output: true      # U = sum W B / sum B: no inflated values, a greedy policy that works
+    initial_value: 1.0          # optimistic: the largest return a reward of 1 allows
 budget:
-  n_episodes: 200               # trials, the paper's unit (the x axis of its Fig. 2)
+  n_episodes: 400               # trials, the paper's unit (its Fig. 2 stops at 200)
 seeds: [0]                      # one run per seed; override with --seed 0 1 2
 callbacks:
   unification:
@@ -25,10 +31,11 @@ callbacks:
     beta: 0.1                   # summation rate of S (eq. 18)
     threshold: 0.25             # th: merge a pair when S_nm > th
     count_on: reward            # S advances on rewarded steps (the paper)
+    min_basis: 8                # keep enough functions for five greedy action regions
   checkpoint:
     save_freq: 10000            # env steps between checkpoints (checkpoints/)
   evaluation:
-    at_trials: [10, 20, 30, 40, 50, 100, 150, 200]  # the paper's evaluation points
+    at_trials: [10, 20, 30, 40, 50, 100, 150, 200, 300, 400]  # the paper's points, then on
     n_episodes: 100             # random ball placements per point (the paper: 1000)
     seed: 12345                 # the same placements at every point, for every run
     rules: [greedy, stochastic] # argmax, and the Boltzmann draw of eq. 27 (the paper's rule)

@@ -13,7 +13,8 @@ algo:
     temperature: 0.1            # T of the Boltzmann rule (eq. 27)
   policy_kwargs:
     basis: gaussian             # eq. 5
-    grid: [8]                   # 8 initial basis functions over [0, 360) degrees
+    grid: [8]                   # 8 initial basis functions (Fig. 5), 22.5 degrees apart
+    grid_bounds: [[90], [270]]  # where the angle lives: outside, the ball is in the goal (eq. 31)
 budget:
   n_episodes: 300               # trials (shots)
 seeds: [0]

@@ -11,7 +11,8 @@ algo:
     temperature: 0.1            # T of the Boltzmann rule (eq. 27)
   policy_kwargs:
     basis: rectangular          # eq. 4: a Q-table over the angle
-    grid: [8]                   # 8 cells of 45 degrees
+    grid: [8]                   # 8 cells of 22.5 degrees
+    grid_bounds: [[90], [270]]  # where the angle lives: outside, the ball is in the goal (eq. 31)
 budget:
   n_episodes: 300               # trials (shots)
 seeds: [0]
