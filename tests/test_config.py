@@ -63,7 +63,10 @@ def test_default_config_is_ball_eq_with_the_papers_parameters() -> None:
     assert config.algo.policy_kwargs["grid"] == [4, 4]
     uni = config.callbacks.unification
     assert (uni.enabled, uni.a, uni.b, uni.beta, uni.threshold) == (True, 1.0, 0.5, 0.1, 0.25)
-    assert config.budget.n_episodes == 200
+    # the greedy-safe variant (README, "Greedy policy"): trained past the paper's 200 trials
+    assert config.algo.policy_kwargs["normalize_output"] is True
+    assert config.algo.policy_kwargs["initial_value"] == 1.0
+    assert config.budget.n_episodes == 400
 
 
 def test_qlearning_is_eq_with_a_rectangular_basis_and_no_unification() -> None:
