@@ -5,6 +5,7 @@ the ball through a forward-looking camera and chooses one of five motions.
 """
 
 import math
+import operator
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -213,6 +214,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
         self.ball_y = 0.0
         self._steps = 0
         self._in_view = True
+        self._bearing = 0.0  # bearing of the ball at the last observation, degrees
         self._last_side = -1.0  # image edge (-1 left, +1 right) where the ball was last seen
         self._has_state = False
         self._last_obs: npt.NDArray[np.float32] | None = None
@@ -227,7 +229,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
         return _wrap_deg(world - math.degrees(self.robot_heading))
 
     def _observe(self) -> npt.NDArray[np.float32]:
-        bearing = self._bearing_deg()
+        bearing = self._bearing = self._bearing_deg()
         was_in_view = self._in_view
         self._in_view = abs(bearing) <= self.half_fov
         if self._in_view:
@@ -238,15 +240,18 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
                 self._last_side = -1.0 if bearing > 0.0 else 1.0
             image_x = self._last_side
         distance_cue = 2.0 * min(self._distance() / self.field_diagonal, 1.0) - 1.0
-        obs = np.array([image_x, distance_cue], dtype=np.float64)
         if self.sensor_noise > 0.0:
-            obs += self.np_random.normal(0.0, self.sensor_noise, size=2)
-        return np.clip(obs, -1.0, 1.0).astype(np.float32)
+            noise = self.np_random.normal(0.0, self.sensor_noise, size=2)
+            image_x, distance_cue = image_x + float(noise[0]), distance_cue + float(noise[1])
+        # clipped in Python floats: this runs every step, and numpy calls on two numbers cost more
+        return np.array(
+            [min(max(image_x, -1.0), 1.0), min(max(distance_cue, -1.0), 1.0)], dtype=np.float32
+        )
 
     def _get_info(self, is_success: bool) -> dict[str, Any]:
         return {
             "distance": self._distance(),
-            "bearing_deg": self._bearing_deg(),
+            "bearing_deg": self._bearing,
             "in_view": self._in_view,
             "is_success": is_success,
             "robot_pos": np.array([self.robot_x, self.robot_y]),
@@ -307,14 +312,18 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
     def step(
         self, action: int | np.integer
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        if not self.action_space.contains(action):
+        try:  # Discrete(5).contains, without its per-call conversions
+            index = operator.index(action)
+        except TypeError:
+            index = -1
+        if not 0 <= index < 5:
             raise ValueError(
                 f"invalid action {action!r} ({type(action).__name__}): expected an int in [0, 5)"
             )
         if not self._has_state:
             raise RuntimeError("call reset() before step()")
 
-        v_scale, w_scale = ACTION_SPEEDS[int(action)]
+        v_scale, w_scale = ACTION_SPEEDS[index]
         v = v_scale * self.linear_speed
         w = math.radians(w_scale * self.angular_speed_deg)
         mid_heading = self.robot_heading + 0.5 * w

@@ -162,16 +162,19 @@ def sequential_td_update(
     q_cur = (out @ w).tolist()  # eq. 3 at x_i
     q_next = (out_next @ w).tolist()  # eq. 3 at x'_i
     if n > 1:
-        g_cur = (out @ phi.T).tolist()  # [j][i] = <out_j, phi_i>
-        g_next = (out_next @ phi.T).tolist()
+        g_cur = (phi @ out.T).tolist()  # [i][j] = <phi_i, out_j>
+        g_next = (phi @ out_next.T).tolist()
     steps, errors = [], []
     for i in range(n):
         a = actions[i]
         td = rewards[i] + discounts[i] * max(q_next[i]) - q_cur[i][a]  # eqs. 9, 11
         step = alpha * td  # eq. 10: N_m(x) = alpha * phi_m(x)
-        for j in range(i + 1, n):  # what transition j will read after this update
-            q_cur[j][a] += step * g_cur[j][i]
-            q_next[j][a] += step * g_next[j][i]
+        if n > 1 and step != 0.0:
+            gc, gn = g_cur[i], g_next[i]
+            for j in range(i + 1, n):  # what later transitions read after this update
+                q_next[j][a] += step * gn[j]  # M(x'_j) looks at every action
+                if actions[j] == a:  # U(x_j, a_j) only changes for the same action
+                    q_cur[j][a] += step * gc[j]
         steps.append(step)
         errors.append(td)
     if n == 1:

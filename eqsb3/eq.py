@@ -9,9 +9,18 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import (
+    GymEnv,
+    MaybeCallback,
+    RolloutReturn,
+    Schedule,
+    TrainFreq,
+    TrainFrequencyUnit,
+)
+from stable_baselines3.common.vec_env import VecEnv
 
 from eqsb3 import basis as bf
 from eqsb3.policies import RBFPolicy
@@ -43,10 +52,14 @@ class EQ(OffPolicyAlgorithm):
     ``_store_transition``: called exactly once per ``env.step``, it applies eqs. 9-10 to each of
     the ``n_envs`` transitions exactly once, in env order 0, 1, ..., n_envs - 1 (each update
     sees the weights left by the previous one, as if the envs had stepped one after another).
-    There is no replay buffer (``replay_buffer`` is None; ``buffer_size``, ``batch_size`` and
-    ``train_freq`` have no meaning) and ``gradient_steps=0``, so SB3 never calls ``train``. No
-    transition is skipped or applied twice. The next observation of a finished episode is
-    the terminal one from ``infos`` (SB3's ``terminal_observation``), and
+    There is no replay buffer (``replay_buffer`` is None; ``buffer_size`` and ``batch_size``
+    have no meaning) and ``gradient_steps=0``, so SB3 never calls ``train``. No transition is
+    skipped or applied twice. As nothing happens between two calls of ``collect_rollouts``,
+    each call collects up to ``rollout_steps`` vectorized steps (``train_freq`` in SB3's
+    terms), never more than the ``total_timesteps`` of ``learn`` leave, which saves SB3's
+    per-call overhead; callbacks' ``on_step`` still runs after every step. The next
+    observation of a finished episode is the terminal one from ``infos`` (SB3's
+    ``terminal_observation``), and
     ``TimeLimit.truncated`` decides whether it bootstraps. SB3 calls callbacks' ``_on_step``
     after ``env.step`` and before the transition is learned from: when a callback stops
     training, that last transition is not learned from. Actions come from the Boltzmann rule
@@ -77,6 +90,8 @@ class EQ(OffPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"RBFPolicy": RBFPolicy}
     policy: RBFPolicy
+    #: vectorized steps per ``collect_rollouts`` call (at most; see the class docstring)
+    rollout_steps: ClassVar[int] = 128
 
     def __init__(
         self,
@@ -104,7 +119,7 @@ class EQ(OffPolicyAlgorithm):
             batch_size=1,
             tau=1.0,
             gamma=gamma,
-            train_freq=(1, "step"),
+            train_freq=(self.rollout_steps, "step"),
             gradient_steps=0,
             action_noise=None,
             policy_kwargs=_json_ready(policy_kwargs),
@@ -235,6 +250,23 @@ class EQ(OffPolicyAlgorithm):
         self._td_abs_sum += sum(abs(e) for e in td)
         self._td_count += len(td)
         self._n_updates += len(td)
+
+    def collect_rollouts(
+        self,
+        env: VecEnv,
+        callback: BaseCallback,
+        train_freq: TrainFreq,
+        replay_buffer: ReplayBuffer | None,
+        action_noise: Any = None,
+        learning_starts: int = 0,
+        log_interval: int | None = None,
+    ) -> RolloutReturn:
+        """SB3's ``collect_rollouts``, for as many steps as ``learn`` has left (``rollout_steps`` at most)."""
+        left = -(-(self._total_timesteps - self.num_timesteps) // env.num_envs)  # ceil
+        steps = TrainFreq(max(1, min(train_freq.frequency, left)), TrainFrequencyUnit.STEP)
+        return super().collect_rollouts(
+            env, callback, steps, replay_buffer, action_noise, learning_starts, log_interval
+        )
 
     def train(self, gradient_steps: int, batch_size: int = 1) -> None:
         """Not used: EQ learns online in :meth:`_store_transition` (``gradient_steps=0``)."""

@@ -203,7 +203,7 @@ class RBFPolicy(BasePolicy):
         self.precisions: np.ndarray = np.linalg.inv(self.cov_np) if len(self.cov_np) else self.cov_np
         off_diag = self.cov_np - np.einsum("nii->ni", self.cov_np)[..., None] * np.eye(self.cov_np.shape[-1])
         self._diagonal = bool(np.all(off_diag == 0))
-        self._inv_var: np.ndarray = np.einsum("nii->ni", self.precisions).copy()
+        self._half_inv_var: np.ndarray = -0.5 * np.einsum("nii->ni", self.precisions)
         self.version += 1
 
     def _apply(self, fn: Any, recurse: bool = True) -> RBFPolicy:
@@ -286,17 +286,20 @@ class RBFPolicy(BasePolicy):
         if self.basis == "rectangular":
             b = bf.rectangular_activations(x, self.low_np, self.high_np, self.space_high_np)  # eq. 4
             return b, bf.normalize_activations(b)  # eq. 10
+        # this runs once per step: in-place ufuncs keep it to a few numpy calls
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
-            d2 = (diff * diff * self._inv_var).sum(axis=-1)  # eq. 15, diagonal covariances
+            np.multiply(diff, diff, out=diff)
+            np.multiply(diff, self._half_inv_var, out=diff)
+            z = np.add.reduce(diff, axis=2)  # -d^2 / 2, eq. 15 with diagonal covariances
         else:
-            d2 = bf.mahalanobis_sq(x, self.mu_np, self.precisions)  # eq. 15
-        b = np.exp(-0.5 * d2)  # eq. 5
-        total = b.sum(axis=1, keepdims=True)
-        if total.min() > 1e-250:
+            z = -0.5 * bf.mahalanobis_sq(x, self.mu_np, self.precisions)  # eq. 15
+        b = np.exp(z)  # eq. 5
+        total = np.add.reduce(b, axis=1, keepdims=True)
+        if np.minimum.reduce(total, axis=None) > 1e-250:
             return b, b / total  # eq. 10
         # far from every centre the sum underflows: take the ratio in the log domain
-        return b, bf.normalized_gaussian_activations(d2)  # eq. 10
+        return b, bf.normalized_gaussian_activations(-2.0 * z)  # eq. 10
 
     def utilities(self, b: np.ndarray, phi: np.ndarray) -> np.ndarray:
         """``U(x, .)`` from the activations of :meth:`features` (eq. 3), shape (B, K)."""
