@@ -158,7 +158,13 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
     - `"steps"`: steps taken since the reset.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+        # labels for plots of a policy over this env (e.g. eqsb3's basis-allocation figure)
+        "action_names": ACTION_NAMES,
+        "observation_names": ("image x", "distance cue"),
+    }
 
     def __init__(
         self,
@@ -244,9 +250,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
             noise = self.np_random.normal(0.0, self.sensor_noise, size=2)
             image_x, distance_cue = image_x + float(noise[0]), distance_cue + float(noise[1])
         # clipped in Python floats: this runs every step, and numpy calls on two numbers cost more
-        return np.array(
-            [min(max(image_x, -1.0), 1.0), min(max(distance_cue, -1.0), 1.0)], dtype=np.float32
-        )
+        return np.array([min(max(image_x, -1.0), 1.0), min(max(distance_cue, -1.0), 1.0)], dtype=np.float32)
 
     def _get_info(self, is_success: bool) -> dict[str, Any]:
         return {

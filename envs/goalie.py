@@ -168,7 +168,13 @@ class GoalieEnv(gym.Env[np.ndarray, int]):
     - `"robot_pos"`, `"ball_pos"`, `"ball_velocity"`: the state.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+        # labels for plots of a policy over this env (e.g. eqsb3's basis-allocation figure)
+        "action_names": ACTION_NAMES,
+        "observation_names": ("angle x [deg]",),
+    }
 
     def __init__(
         self,

@@ -10,12 +10,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Ellipse
+from matplotlib.colors import ListedColormap
+from matplotlib.patches import Ellipse, Patch
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from eqsb3.policies import RBFPolicy
+
+_GRID = 121  # resolution of the greedy-action map
 
 
 def plot_basis_allocation(
@@ -25,10 +28,11 @@ def plot_basis_allocation(
     action_names: Sequence[str] | None = None,
     axis_labels: Sequence[str] | None = None,
 ) -> Figure:
-    """Draw centres and 1-sigma extents of the basis functions, coloured by greedy action.
+    """Draw the basis functions over the observation space and the greedy policy they encode.
 
-    A 2-D observation space gets ellipses (rectangles' half-widths for a rectangular basis);
-    a 1-D space gets each function's curve ``B_m(x)`` over the axis.
+    The background is the greedy action ``argmax_a U(x, a)`` at every point (light colours);
+    each basis function is drawn at its centre, coloured by the greedy action there, with its
+    1-sigma extent: an ellipse in 2-D (the first two axes), its curve ``B_m(x)`` in 1-D.
 
     :param policy: the policy to draw
     :param ax: axes to draw into (a new figure when None)
@@ -37,54 +41,90 @@ def plot_basis_allocation(
     :param axis_labels: labels of the observation axes
     :return: the figure
     """
+    d = policy.observation_space.shape[0]
     if ax is None:
-        fig, ax = plt.subplots(figsize=(5, 4) if policy.observation_space.shape[0] > 1 else (6, 3))
+        fig, ax = plt.subplots(figsize=(6, 4.5) if d > 1 else (7, 3.2))
     else:
         fig = ax.figure
-    low = policy.observation_space.low.astype(np.float64)
-    high = policy.observation_space.high.astype(np.float64)
+    low = np.asarray(policy.grid_bounds[0] if policy.grid_bounds else policy.observation_space.low, float)
+    high = np.asarray(policy.grid_bounds[1] if policy.grid_bounds else policy.observation_space.high, float)
+    k = policy.n_actions
+    names = list(action_names) if action_names is not None else [f"a{i}" for i in range(k)]
+    palette = [plt.get_cmap("tab10")(i % 10) for i in range(k)]
+    cmap = ListedColormap(palette)
     centers = policy.mu_np
     greedy = policy.q_values(centers).argmax(axis=1)
-    names = list(action_names) if action_names is not None else [f"a{k}" for k in range(policy.n_actions)]
-    colors = plt.get_cmap("tab10")
-    d = centers.shape[1]
+
     if d == 1:
-        xs = np.linspace(low[0], high[0], 400)[:, None]
+        xs = np.linspace(low[0], high[0], 600)[:, None]
+        actions = policy.q_values(xs).argmax(axis=1)
+        ax.imshow(
+            actions[None, :],
+            extent=(low[0], high[0], 0.0, 1.05),
+            aspect="auto",
+            cmap=cmap,
+            vmin=-0.5,
+            vmax=k - 0.5,
+            alpha=0.25,
+            origin="lower",
+        )
         b, _ = policy.features(xs)
         for m in range(policy.n_basis):
-            ax.plot(xs[:, 0], b[:, m], color=colors(int(greedy[m]) % 10), lw=2)
-            ax.axvline(centers[m, 0], color=colors(int(greedy[m]) % 10), ls=":", lw=1)
+            color = palette[int(greedy[m])]
+            ax.plot(xs[:, 0], b[:, m], color=color, lw=2)
+            ax.axvline(centers[m, 0], color=color, ls=":", lw=1)
         ax.set_xlim(low[0], high[0])
         ax.set_ylim(0, 1.05)
         ax.set_ylabel("B_m(x)")
     else:
+        g0, g1 = np.linspace(low[0], high[0], _GRID), np.linspace(low[1], high[1], _GRID)
+        mesh = np.zeros((_GRID * _GRID, d))
+        mesh[:, :2] = np.stack(np.meshgrid(g0, g1, indexing="xy"), axis=-1).reshape(-1, 2)
+        if d > 2:  # other axes at the middle of their range
+            mesh[:, 2:] = 0.5 * (low[2:] + high[2:])
+        actions = policy.q_values(mesh).argmax(axis=1).reshape(_GRID, _GRID)
+        ax.imshow(
+            actions,
+            extent=(low[0], high[0], low[1], high[1]),
+            origin="lower",
+            cmap=cmap,
+            vmin=-0.5,
+            vmax=k - 0.5,
+            alpha=0.25,
+            aspect="auto",
+            interpolation="nearest",
+        )
         for m in range(policy.n_basis):
-            cov = policy.cov_np[m][:2, :2]
-            vals, vecs = np.linalg.eigh(cov)
+            vals, vecs = np.linalg.eigh(policy.cov_np[m][:2, :2])
             angle = float(np.degrees(np.arctan2(vecs[1, -1], vecs[0, -1])))
+            color = palette[int(greedy[m])]
             ax.add_patch(
                 Ellipse(
-                    tuple(centers[m, :2]),
+                    (float(centers[m, 0]), float(centers[m, 1])),
                     2 * np.sqrt(vals[-1]),
                     2 * np.sqrt(vals[0]),
                     angle=angle,
-                    facecolor=colors(int(greedy[m]) % 10),
-                    alpha=0.25,
-                    edgecolor=colors(int(greedy[m]) % 10),
-                    lw=1.5,
+                    facecolor="none",
+                    edgecolor=color,
+                    lw=2,
                 )
             )
-            ax.plot(*centers[m, :2], "o", color=colors(int(greedy[m]) % 10), ms=6)
+            ax.plot(centers[m, 0], centers[m, 1], "o", color=color, ms=7, mec="black", mew=0.8)
         ax.set_xlim(low[0], high[0])
         ax.set_ylim(low[1], high[1])
-        ax.set_aspect("equal", adjustable="box")
     labels = list(axis_labels) if axis_labels is not None else [f"x{i}" for i in range(d)]
     ax.set_xlabel(labels[0])
     if d > 1:
         ax.set_ylabel(labels[1])
-    for k in sorted(set(int(g) for g in greedy)):
-        ax.plot([], [], "s", color=colors(k % 10), label=names[k])
-    ax.legend(loc="upper right", fontsize=7, title="greedy action", title_fontsize=7)
-    ax.set_title(title or f"{policy.n_basis} basis functions")
+    handles = [Patch(facecolor=palette[i], label=names[i]) for i in range(k)]
+    ax.legend(
+        handles=handles,
+        loc="center left",
+        bbox_to_anchor=(1.01, 0.5),
+        fontsize=8,
+        title="greedy action",
+        title_fontsize=8,
+    )
+    ax.set_title(title or f"{policy.n_basis} basis functions", fontsize=10)
     fig.tight_layout()
     return fig

@@ -38,8 +38,8 @@ class UnificationCallback(BaseCallback):
 
     Logs ``eq/n_basis`` and ``eq/merges`` (cumulative) to the SB3 logger and, when a
     TensorBoard output is configured and ``log_figure`` is on, the figure
-    ``eq/basis_allocation`` (centres, 1-sigma ellipses, coloured by greedy action) at the start
-    of training and after every merge.
+    ``eq/basis_allocation`` (centres, 1-sigma ellipses, coloured by greedy action, over the
+    greedy action map) at the start of training, after every merge and at the end.
 
     :param a: weight of the K-L information number in eq. 16 (paper: 1)
     :param b: weight of the Mahalanobis distance in eq. 16 (paper: 0.5)
@@ -173,6 +173,9 @@ class UnificationCallback(BaseCallback):
             print(f"EQ unification at step {self.num_timesteps}: merged {n} and {m}, {policy.n_basis} left")
         self._draw()
 
+    def _on_training_end(self) -> None:
+        self._draw()  # the final allocation
+
     def _draw(self) -> None:
         if not self.log_figure:
             return
@@ -180,7 +183,13 @@ class UnificationCallback(BaseCallback):
             return
         from eqsb3.plotting import plot_basis_allocation
 
-        fig = plot_basis_allocation(self.model.policy, title=f"step {self.num_timesteps}")
+        metadata = getattr(self.training_env, "metadata", None) or {}
+        fig = plot_basis_allocation(
+            self.model.policy,
+            title=f"{self.model.policy.n_basis} basis functions, step {self.num_timesteps}",
+            action_names=metadata.get("action_names"),
+            axis_labels=metadata.get("observation_names"),
+        )
         self.logger.record(
             "eq/basis_allocation", Figure(fig, close=True), exclude=("stdout", "log", "json", "csv")
         )
