@@ -154,8 +154,9 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
     - `"in_view"`: whether the ball is inside the field of view.
     - `"is_success"`: `True` on the step the robot gets the ball (read by SB3's `Monitor`
       and `EvalCallback`), else `False`.
-    - `"robot_pos"`, `"robot_heading_deg"`, `"ball_pos"`: the pose and the ball.
-    - `"steps"`: steps taken since the reset.
+
+    The pose and the ball are attributes, not info (DummyVecEnv deep-copies every info dict
+    on every step): `env.unwrapped.robot_pos`, `.robot_heading_deg`, `.ball_pos`.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -221,6 +222,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
         self._steps = 0
         self._in_view = True
         self._bearing = 0.0  # bearing of the ball at the last observation, degrees
+        self._last_distance = 0.0  # robot-ball distance at the last observation
         self._last_side = -1.0  # image edge (-1 left, +1 right) where the ball was last seen
         self._has_state = False
         self._last_obs: npt.NDArray[np.float32] | None = None
@@ -245,7 +247,8 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
                 # it just left the image (or starts outside it): on the side of its bearing
                 self._last_side = -1.0 if bearing > 0.0 else 1.0
             image_x = self._last_side
-        distance_cue = 2.0 * min(self._distance() / self.field_diagonal, 1.0) - 1.0
+        distance = self._last_distance = self._distance()
+        distance_cue = 2.0 * min(distance / self.field_diagonal, 1.0) - 1.0
         if self.sensor_noise > 0.0:
             noise = self.np_random.normal(0.0, self.sensor_noise, size=2)
             image_x, distance_cue = image_x + float(noise[0]), distance_cue + float(noise[1])
@@ -253,16 +256,28 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
         return np.array([min(max(image_x, -1.0), 1.0), min(max(distance_cue, -1.0), 1.0)], dtype=np.float32)
 
     def _get_info(self, is_success: bool) -> dict[str, Any]:
+        # Kept small: SB3's DummyVecEnv deep-copies every info dict on every step.
         return {
-            "distance": self._distance(),
+            "distance": self._last_distance,
             "bearing_deg": self._bearing,
             "in_view": self._in_view,
             "is_success": is_success,
-            "robot_pos": np.array([self.robot_x, self.robot_y]),
-            "robot_heading_deg": _wrap_deg(math.degrees(self.robot_heading)),
-            "ball_pos": np.array([self.ball_x, self.ball_y]),
-            "steps": self._steps,
         }
+
+    @property
+    def robot_pos(self) -> npt.NDArray[np.float64]:
+        """The robot's position ``(x, y)`` in metres."""
+        return np.array([self.robot_x, self.robot_y])
+
+    @property
+    def robot_heading_deg(self) -> float:
+        """The robot's heading in degrees, counter-clockwise from +x, in (-180, 180]."""
+        return _wrap_deg(math.degrees(self.robot_heading))
+
+    @property
+    def ball_pos(self) -> npt.NDArray[np.float64]:
+        """The ball's position ``(x, y)`` in metres."""
+        return np.array([self.ball_x, self.ball_y])
 
     def _check_in_field(self, name: str, x: float, y: float) -> None:
         if not (abs(x) <= self.half_field and abs(y) <= self.half_field):

@@ -247,7 +247,7 @@ class EQ(OffPolicyAlgorithm):
             discounts,
             float(self.lr_schedule(self._current_progress_remaining)),
         )
-        self._td_abs_sum += sum(abs(e) for e in td)
+        self._td_abs_sum += sum(map(abs, td))
         self._td_count += len(td)
         self._n_updates += len(td)
 

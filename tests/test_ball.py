@@ -91,9 +91,10 @@ def test_same_seed_same_trajectory(noise: float) -> None:
 
 def test_different_seeds_differ() -> None:
     env = gym.make(ENV_ID)
-    _, info_0 = env.reset(seed=0)
-    _, info_1 = env.reset(seed=1)
-    assert not np.array_equal(info_0["ball_pos"], info_1["ball_pos"])
+    env.reset(seed=0)
+    ball_0 = env.unwrapped.ball_pos
+    env.reset(seed=1)
+    assert not np.array_equal(ball_0, env.unwrapped.ball_pos)
 
 
 @settings(max_examples=12, deadline=None)
@@ -106,10 +107,10 @@ def test_observations_always_in_space(seed: int, noise: float) -> None:
         assert env.observation_space.contains(obs), obs
         assert obs.dtype == np.float32
         half = env.unwrapped.field_size / 2
-        assert np.all(np.abs(info["robot_pos"]) <= half)
-        obs, _, terminated, truncated, info = env.step(int(rng.integers(5)))
+        assert np.all(np.abs(env.unwrapped.robot_pos) <= half)
+        obs, _, terminated, truncated, _ = env.step(int(rng.integers(5)))
         if terminated or truncated:
-            obs, info = env.reset()
+            obs, _ = env.reset()
 
 
 def test_reset_never_places_ball_within_catch_radius() -> None:
@@ -177,26 +178,26 @@ def test_unicycle_motion_by_hand() -> None:
     env = gym.make(ENV_ID, linear_speed=v, angular_speed_deg=w)
     place(env, (0.0, 0.0, 0.0), (1.5, 1.5))
     _, _, _, _, info = env.step(2)  # forward
-    assert info["robot_pos"] == pytest.approx([v, 0.0])
+    assert env.unwrapped.robot_pos == pytest.approx([v, 0.0])
     _, _, _, _, info = env.step(0)  # turn left in place
-    assert info["robot_pos"] == pytest.approx([v, 0.0])
-    assert info["robot_heading_deg"] == pytest.approx(w)
+    assert env.unwrapped.robot_pos == pytest.approx([v, 0.0])
+    assert env.unwrapped.robot_heading_deg == pytest.approx(w)
     _, _, _, _, info = env.step(1)  # forward-left: half the turn, along the mean heading
     mid = math.radians(w + w / 4)
-    assert info["robot_pos"] == pytest.approx([v + v * math.cos(mid), v * math.sin(mid)])
-    assert info["robot_heading_deg"] == pytest.approx(1.5 * w)
-    _, _, _, _, info = env.step(3)  # forward-right undoes the heading change of forward-left
-    assert info["robot_heading_deg"] == pytest.approx(w)
-    _, _, _, _, info = env.step(4)
-    assert info["robot_heading_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert env.unwrapped.robot_pos == pytest.approx([v + v * math.cos(mid), v * math.sin(mid)])
+    assert env.unwrapped.robot_heading_deg == pytest.approx(1.5 * w)
+    env.step(3)  # forward-right undoes the heading change of forward-left
+    assert env.unwrapped.robot_heading_deg == pytest.approx(w)
+    env.step(4)
+    assert env.unwrapped.robot_heading_deg == pytest.approx(0.0, abs=1e-9)
 
 
 def test_robot_cannot_leave_the_field() -> None:
     env = gym.make(ENV_ID, field_size=4.0, linear_speed=0.3)
     place(env, (1.9, 0.0, 0.0), (-1.5, -1.5))  # facing the +x wall
     for _ in range(5):
-        _, _, _, _, info = env.step(2)
-    assert info["robot_pos"] == pytest.approx([2.0, 0.0])
+        env.step(2)
+    assert env.unwrapped.robot_pos == pytest.approx([2.0, 0.0])
 
 
 def test_reward_and_termination_eq28() -> None:
@@ -229,7 +230,7 @@ def test_reward_matches_distance_over_random_rollouts() -> None:
     n_caught = 0
     for _ in range(5000):
         _, reward, terminated, truncated, info = env.step(int(rng.integers(5)))
-        distance = float(np.hypot(*(info["robot_pos"] - info["ball_pos"])))
+        distance = float(np.hypot(*(env.unwrapped.robot_pos - env.unwrapped.ball_pos)))
         assert info["distance"] == pytest.approx(distance)
         assert reward == (1.0 if distance <= env.unwrapped.catch_radius else 0.0)
         assert terminated == (reward == 1.0) == info["is_success"]
