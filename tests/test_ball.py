@@ -102,7 +102,7 @@ def test_different_seeds_differ() -> None:
 def test_observations_always_in_space(seed: int, noise: float) -> None:
     env = gym.make(ENV_ID, sensor_noise=noise)
     rng = np.random.default_rng(seed)
-    obs, info = env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed)
     for _ in range(1500):
         assert env.observation_space.contains(obs), obs
         assert obs.dtype == np.float32
@@ -177,12 +177,12 @@ def test_unicycle_motion_by_hand() -> None:
     v, w = 0.1, 20.0
     env = gym.make(ENV_ID, linear_speed=v, angular_speed_deg=w)
     place(env, (0.0, 0.0, 0.0), (1.5, 1.5))
-    _, _, _, _, info = env.step(2)  # forward
+    env.step(2)  # forward
     assert env.unwrapped.robot_pos == pytest.approx([v, 0.0])
-    _, _, _, _, info = env.step(0)  # turn left in place
+    env.step(0)  # turn left in place
     assert env.unwrapped.robot_pos == pytest.approx([v, 0.0])
     assert env.unwrapped.robot_heading_deg == pytest.approx(w)
-    _, _, _, _, info = env.step(1)  # forward-left: half the turn, along the mean heading
+    env.step(1)  # forward-left: half the turn, along the mean heading
     mid = math.radians(w + w / 4)
     assert env.unwrapped.robot_pos == pytest.approx([v + v * math.cos(mid), v * math.sin(mid)])
     assert env.unwrapped.robot_heading_deg == pytest.approx(1.5 * w)
