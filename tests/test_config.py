@@ -23,7 +23,16 @@ from eqsb3.config import (
     resolve_algorithm,
 )
 
-SHIPPED = ("ball_eq", "ball_qlearning", "ball_dqn", "goalie_eq", "goalie_qlearning", "goalie_dqn")
+SHIPPED = (
+    "ball_eq",
+    "ball_eq_paper",
+    "ball_qlearning",
+    "ball_dqn",
+    "goalie_eq",
+    "goalie_eq_paper",
+    "goalie_qlearning",
+    "goalie_dqn",
+)
 
 
 def error_of(fn, *args, **kwargs) -> str:

@@ -1,0 +1,1 @@
+../eqsb3/configs/ball_eq_paper.yaml

@@ -1,0 +1,1 @@
+../eqsb3/configs/goalie_eq_paper.yaml
