@@ -214,3 +214,30 @@ def test_refuses_spaces_it_cannot_handle() -> None:
         RBFPolicy(gym.spaces.Discrete(3), gym.spaces.Discrete(2))
     with pytest.raises(ValueError, match="temperature"):
         EQ("RBFPolicy", make_walk(), temperature=0.0)
+
+
+def test_learns_the_ball_task_better_than_random() -> None:
+    """Smoke, on the paper's task: 100 trials of EQ (the paper's readings) beat random actions."""
+    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
+
+    from envs.scripted import evaluate_scripted, make_random_policy
+
+    model = EQ(
+        "RBFPolicy",
+        make_vec_env("eqsb3/BallChase-v0", n_envs=1, seed=0),
+        learning_rate=0.25,
+        gamma=0.99,
+        temperature=0.1,
+        policy_kwargs=dict(basis="gaussian", grid=(4, 4)),
+        seed=0,
+    )
+    model.learn(10**6, callback=StopTrainingOnMaxEpisodes(100))
+
+    def eq_policy(obs: np.ndarray) -> int:
+        return int(model.predict(obs, deterministic=False)[0])  # the paper's rule, eq. 27
+
+    learned = evaluate_scripted("eqsb3/BallChase-v0", eq_policy, n_episodes=40, seed=777)
+    random = evaluate_scripted("eqsb3/BallChase-v0", make_random_policy(5, seed=1), n_episodes=40, seed=777)
+    # steps to the ball, a failure counting as the time limit (the paper's metric)
+    assert learned["mean_episode_length"] < 0.6 * random["mean_episode_length"], (learned, random)
+    assert learned["success_rate"] > random["success_rate"] + 0.3
