@@ -42,6 +42,7 @@ import os
 import shutil
 import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from datetime import datetime
@@ -435,7 +436,10 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break the save
+        # A second Ctrl-C must not break the save. Signal handlers can only be set in the main
+        # thread: elsewhere (a Ray Tune trial, a thread pool) there is no Ctrl-C to hold.
+        in_main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main_thread else None
         try:
             if status == "failed":
                 counter = named.get("counter")
@@ -450,7 +454,8 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
                 _close(evaluation.eval_env)
             with contextlib.suppress(AttributeError):  # no logger yet after a very early Ctrl-C
                 model.logger.close()
-            signal.signal(signal.SIGINT, previous)
+            if in_main_thread:
+                signal.signal(signal.SIGINT, previous)
     return result
 
 

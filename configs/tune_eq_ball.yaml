@@ -1,0 +1,1 @@
+../eqsb3/configs/tune_eq_ball.yaml

@@ -1,0 +1,123 @@
+"""``python -m eqsb3.plot``: curves and the final-metrics table from what the trainer records."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eqsb3.evaluation import CSV_FIELDS
+from eqsb3.plot import eval_curve, find_runs, main, mean_ci, plot_sweep, t975, training_curve
+
+# Steps to the goal per group, seed and evaluation point (after 10 and 20 trials).
+CURVES = {
+    "fast": {0: [50.0, 20.0], 1: [60.0, 24.0], 2: [40.0, 22.0]},
+    "slow": {0: [180.0, 150.0], 1: [200.0, 170.0]},
+}
+
+
+def fake_run(run_dir: Path, seed: int, values: list[float], algo: str = "eq") -> None:
+    """A completed run folder as the trainer writes it: status.json, evaluations.csv, events."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    run_dir.mkdir(parents=True)
+    with open(run_dir / "evaluations.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(CSV_FIELDS))
+        writer.writeheader()
+        for trials, value in zip((10, 20), values, strict=True):
+            for rule, shift in (("greedy", 0.0), ("stochastic", 5.0)):
+                row = dict.fromkeys(CSV_FIELDS, 0.0)
+                row.update(trials=trials, timesteps=100 * trials, rule=rule, n_episodes=10)
+                row.update(mean_steps_to_goal=value + shift, success_rate=0.5)
+                writer.writerow(row)
+    final = {
+        rule: {"trials": 20, "mean_steps_to_goal": values[-1] + shift, "success_rate": 0.5, "n_episodes": 10}
+        for rule, shift in (("greedy", 0.0), ("stochastic", 5.0))
+    }
+    status = {"status": "completed", "algo": algo, "env": "eqsb3/BallChase-v0", "seed": seed, "trials": 20}
+    status.update(final_evaluation=final, n_basis=12 if algo == "eq" else None, wall_time_s=3.0)
+    (run_dir / "status.json").write_text(json.dumps(status))
+    writer = SummaryWriter(str(run_dir))
+    for step in range(100, 2001, 100):
+        writer.add_scalar("rollout/ep_len_mean", values[0] - step / 100 + seed, step)
+    writer.close()
+
+
+@pytest.fixture(scope="module")
+def log_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("plots")
+    for group, seeds in CURVES.items():
+        for seed, values in seeds.items():
+            fake_run(root / group / f"eq_seed{seed}_20250101-00000{seed}", seed, values)
+    return root
+
+
+def test_t_quantiles_and_the_confidence_interval() -> None:
+    assert t975(1) == pytest.approx(12.706) and t975(10) == pytest.approx(2.228)
+    assert t975(60) == pytest.approx(2.000, abs=0.002) and t975(1000) == pytest.approx(1.962, abs=0.002)
+    mean, half, n = mean_ci([50.0, 60.0, 40.0])
+    assert (mean, n) == (50.0, 3) and half == pytest.approx(4.303 * 10.0 / math.sqrt(3))
+    assert mean_ci([7.0])[0] == 7.0 and math.isnan(mean_ci([7.0])[1])
+    assert mean_ci([math.nan, 2.0, 4.0])[:1] == (3.0,) and mean_ci([])[2] == 0
+
+
+def test_curves_average_over_seeds(log_dir: Path) -> None:
+    runs, failures = find_runs(log_dir)
+    assert failures == [] and {r.group for r in runs} == {"fast", "slow"}
+    fast = [r for r in runs if r.group == "fast"]
+    curve = eval_curve(fast, "greedy")
+    assert [(t, m, n) for t, m, _, n in curve] == [(10, 50.0, 3), (20, 22.0, 3)]
+    assert curve[1][2] == pytest.approx(mean_ci([20.0, 24.0, 22.0])[1])
+    assert eval_curve(fast, "stochastic")[0][1] == 55.0
+    steps, mean, half, n = training_curve(fast)  # from the TensorBoard event files
+    assert n == 3 and steps[0] == 100 and steps[-1] == 2000
+    assert mean[0] == pytest.approx(50.0 - 1 + 1) and not np.isnan(half).any()
+
+
+def test_plot_writes_a_png_and_the_tables(log_dir: Path, tmp_path: Path) -> None:
+    outputs = plot_sweep(log_dir, tmp_path)
+    assert outputs.png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = outputs.markdown.read_text()
+    half = mean_ci([20.0, 24.0, 22.0])[1]
+    assert f"| fast | eq | 3 | 20 | 22.0 ± {half:.1f} | 50% | 27.0 ± {half:.1f} | 50% | 12.0 | 3.0 |" in table
+    assert "| slow | eq | 2 | 20 | 160.0 ± " in table
+    with open(outputs.csv, newline="") as fh:
+        rows = {r["group"]: r for r in csv.DictReader(fh)}
+    assert float(rows["slow"]["greedy_mean_steps_to_goal"]) == 160.0
+    assert float(rows["slow"]["greedy_ci95"]) == pytest.approx(mean_ci([150.0, 170.0])[1])
+
+
+def test_a_sweep_summary_decides_the_runs_and_lists_failures(log_dir: Path, tmp_path: Path) -> None:
+    cells = [
+        {
+            "cell": f"fast/seed{s}",
+            "group": "fast",
+            "status": "completed",
+            "run_dir": f"fast/eq_seed{s}_20250101-00000{s}",
+        }
+        for s in (0, 1)
+    ]
+    cells.append(
+        {"cell": "slow/seed0", "group": "slow", "status": "failed", "run_dir": None, "error": "boom"}
+    )
+    (log_dir / "sweep_summary.json").write_text(json.dumps({"cells": cells}))
+    try:
+        outputs = plot_sweep(log_dir, tmp_path)
+    finally:
+        (log_dir / "sweep_summary.json").unlink()
+    assert [row["group"] for row in outputs.table] == ["fast", "slow"]
+    assert outputs.table[0]["runs"] == 2 and outputs.table[1]["failed"] == 1
+    assert "- `slow/seed0`: failed: boom" in outputs.markdown.read_text()
+
+
+def test_cli(log_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--sweep", str(log_dir), "--out", str(tmp_path), "--rule", "stochastic"]) == 0
+    out = capsys.readouterr().out
+    assert "| fast | eq | 3 |" in out and str(tmp_path / "learning_curves.png") in out
+    assert main(["--sweep", str(tmp_path / "nothing")]) == 2
+    assert "eqsb3.plot: error: --sweep: expected a folder" in capsys.readouterr().err
+    assert main(["--sweep", str(tmp_path)]) == 2  # a folder without runs
