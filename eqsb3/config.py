@@ -620,6 +620,9 @@ def load_config(
     from_run = path_or_name is None and resume is not None
     path = run_config_of(resume) if from_run and resume is not None else find_config(path_or_name)
     data = read_yaml(path)
+    for key, tool in (("configs", "eqsb3.sweep"), ("space", "eqsb3.tune")):
+        if isinstance(data, dict) and key in data:
+            raise ConfigError(key, f"expected a training config, found a {tool} config: run python -m {tool}")
     data = apply_overrides(data, overrides)
     if seeds is not None:
         data["seeds"] = list(seeds)

@@ -70,6 +70,7 @@ from eqsb3.config import (
     check_config,
     dump_config,
     load_config,
+    packaged_configs,
     resolve_algorithm,
     resolve_resume,
 )
@@ -601,8 +602,9 @@ def build_parser() -> argparse.ArgumentParser:
         usage="python -m eqsb3.train [--config FILE|NAME] [--seed N ...] [--set KEY=VALUE ...] "
         "[--log-dir DIR] [--resume CHECKPOINT]",
         description="Train EQ, Q-learning or an SB3 baseline from a YAML config.",
-        epilog="Shipped configs: ball_eq (the default), ball_qlearning, ball_dqn, goalie_eq, "
-        "goalie_qlearning, goalie_dqn.",
+        epilog="Shipped configs: "
+        + ", ".join(name for name in sorted(packaged_configs()) if not name.startswith(("compare_", "tune_")))
+        + " (ball_eq is the default).",
     )
     parser.add_argument(
         "--config",
