@@ -141,11 +141,10 @@ def sequential_td_update(
     Transition ``i`` is ``(x_i, a_i, r_i, x'_i)``; its update
     ``W_m(a_i) += alpha * phi_m(x_i) * (r_i + discount_i * max_k U(x'_i, k) - U(x_i, a_i))``
     sees the weights left by transitions ``0 .. i-1``, exactly as if they had been applied in
-    separate calls. It is computed without a numpy call per transition: ``U`` is linear in
-    ``w``, so the effect of update ``i`` on the utilities later transitions read is
-    ``alpha td_i <out_j, phi_i>`` (for action ``a_i`` only), tracked in plain floats; the
-    weights are then changed by one matrix product. With one transition this is exactly
-    ``w[:, a] += alpha td phi``.
+    separate calls, to the last bit. It is computed without a numpy call per transition:
+    ``U`` is linear in ``w``, so the effect of update ``i`` on the utilities later transitions
+    read is ``alpha td_i <out_j, phi_i>`` (for action ``a_i`` only), tracked in plain floats;
+    the weights are then changed by one unbuffered ``np.add.at`` in transition order.
 
     :param w: weights ``W_m(a)``, shape (N, K), updated in place
     :param out: ``U(x_i, .) = out[i] @ w`` (eq. 3): the activations ``B(x_i)`` (or the
@@ -180,9 +179,9 @@ def sequential_td_update(
     if n == 1:
         w[:, actions[0]] += steps[0] * phi[0]  # eq. 9
     else:
-        delta = np.zeros((n, w.shape[1]))
-        delta[np.arange(n), actions] = steps
-        w += phi.T @ delta  # eq. 9, all n updates
+        # eq. 9 for every transition, applied in order: ufunc.at is unbuffered, so two updates
+        # of one weight add up as (w + s_1) + s_2, to the bit as one call per transition would
+        np.add.at(w.T, actions, np.asarray(steps)[:, None] * phi)
     return errors
 
 
@@ -286,8 +285,10 @@ def merge(
         for Gaussians is ``W_n + W_m``. ``"preserve"``: ``W_n B_n(mu_new) + W_m B_m(mu_new)``,
         which keeps the pair's contribution to ``U(mu_new)`` (READING.md).
     :param normalized_output: with a policy whose output is normalized
-        (``U = sum W B / sum B``), ``"preserve"`` keeps that normalized value at ``mu_new``: the
-        weights are divided by ``B_n(mu_new) + B_m(mu_new)``. Ignored by ``"paper"``.
+        (``U = sum W B / sum B``), ``"preserve"`` divides the weights by
+        ``B_n(mu_new) + B_m(mu_new)``: the pair's weighted average at ``mu_new``, which keeps the
+        normalized value there exactly when the other functions are negligible at ``mu_new``
+        (approximately otherwise). Ignored by ``"paper"``.
     :return: ``(mu_new, sigma_new, w_new)``
     """
     if weight_rule not in WEIGHT_RULES:

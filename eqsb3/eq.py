@@ -68,7 +68,8 @@ class EQ(OffPolicyAlgorithm):
     The per-step arithmetic runs in numpy on views of the policy's CPU tensors (which stay the
     source of truth for ``state_dict``, ``get_parameters`` and saving), and the activations of
     the latest observation are computed once per step and reused by action selection and the
-    update. EQ runs on the CPU only.
+    update (keyed on the observation array's identity and the basis version: SB3's VecEnvs
+    return a new array every step). EQ runs on the CPU only.
 
     :param policy: the policy model to use (``"RBFPolicy"``)
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -233,6 +234,12 @@ class EQ(OffPolicyAlgorithm):
                 if not infos[i].get("TimeLimit.truncated", False):
                     discounts[i] = 0.0
                 terminal = infos[i].get("terminal_observation")
+                if terminal is None and discounts[i]:
+                    warnings.warn(
+                        "a truncated episode without info['terminal_observation']: EQ bootstraps "
+                        "from the reset observation (use an SB3 VecEnv)",
+                        stacklevel=2,
+                    )
                 if terminal is not None:
                     tb, tphi = policy.features(np.asarray(terminal, dtype=np.float64).reshape(1, -1))
                     b_next[i], phi_next[i] = tb[0], tphi[0]

@@ -62,6 +62,11 @@ class RBFPolicy(BasePolicy):
         ``True``: ``U = sum_m W_m B_m / sum_j B_j``, the normalized RBF network whose exact LMS
         gradient is the normalized step of eq. 10; identical for a rectangular basis.
     :param initial_value: initial value of every weight ``W_m(a)`` (the paper: 0)
+
+    Far from every Gaussian (possible only with explicit centres on an unbounded space), the
+    unnormalized ``U`` is 0 whatever the weights, while the normalized step of eq. 10 still
+    goes to the nearest function: repeated visits there keep growing its weights. Use
+    ``normalize_output=True`` or centres that cover the states the env visits.
     """
 
     centers: th.Tensor
@@ -88,6 +93,7 @@ class RBFPolicy(BasePolicy):
         **kwargs: Any,
     ) -> None:
         kwargs.pop("use_sde", None)  # passed by OffPolicyAlgorithm to every policy
+        kwargs.pop("normalize_images", None)  # saved by BaseModel; observations are not images
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
             raise ValueError(
                 f"RBFPolicy needs a flat Box observation space, got {observation_space}; "

@@ -33,8 +33,7 @@ class UnificationCallback(BaseCallback):
     new function gets ``S = 0`` rows and columns; it is appended as the last basis function.
 
     Order within an SB3 step: ``env.step`` -> this callback (``S`` update, maybe a merge) ->
-    the transition is stored and EQ's ``train`` applies eqs. 9-10 with the basis as it is after
-    the merge.
+    EQ's ``_store_transition`` applies eqs. 9-10 with the basis as it is after the merge.
 
     Logs ``eq/n_basis`` and ``eq/merges`` (cumulative) to the SB3 logger and, when a
     TensorBoard output is configured and ``log_figure`` is on, the figure

@@ -53,10 +53,7 @@ def test_rectangular_eq_is_tabular_q_learning(n_envs: int) -> None:
     edges = [np.linspace(0.0, 1.0, 5)] * 2
     q = tabular_q_learning(log, edges, 5, alpha=0.25, gamma=0.99)
     assert np.abs(q).max() > 0.1  # something was learned
-    if n_envs == 1:
-        np.testing.assert_array_equal(np.asarray(model.policy.weights), q)  # to the last bit
-    else:  # a vectorized step sums its updates of one cell in another order
-        np.testing.assert_allclose(np.asarray(model.policy.weights), q, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(np.asarray(model.policy.weights), q)  # to the last bit
 
 
 def _one_step_model(terminal: bool, normalize_output: bool = False) -> tuple[EQ, ScriptedObsEnv]:

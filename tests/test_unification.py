@@ -176,3 +176,12 @@ def test_saved_zip_needs_no_cloudpickle_for_eq_data(tmp_path: Path, monkeypatch:
     loaded = EQ.load(tmp_path / "eq.zip", custom_objects=custom)
     obs = np.random.default_rng(0).uniform(0, 1, size=(16, 2)).astype(np.float32)
     np.testing.assert_array_equal(loaded.policy.q_values(obs), model.policy.q_values(obs))
+
+
+def test_policy_save_load_round_trip_after_merges(tmp_path: Path) -> None:
+    model, _ = _merging_model(1, tmp_path)
+    model.policy.save(str(tmp_path / "policy.pth"))
+    loaded = type(model.policy).load(str(tmp_path / "policy.pth"))
+    assert loaded.n_basis == model.policy.n_basis
+    obs = np.random.default_rng(1).uniform(0, 1, size=(32, 2))
+    np.testing.assert_array_equal(loaded.q_values(obs), model.policy.q_values(obs))
