@@ -360,13 +360,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
         return obs, reward, caught, False, self._get_info(is_success=caught)
 
     def render(self) -> npt.NDArray[np.uint8] | None:
-        if self.render_mode is None:
-            gym.logger.warn(
-                "You are calling render method without specifying any render mode. "
-                'Pass render_mode="rgb_array" to the constructor or to gym.make.'
-            )
-            return None
-        return self._render_frame()
+        return draw.render_frame_or_warn(self, self._render_frame)
 
     def _render_frame(self, width: int = 480) -> npt.NDArray[np.uint8]:
         h = self.half_field

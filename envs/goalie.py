@@ -408,13 +408,7 @@ class GoalieEnv(gym.Env[np.ndarray, int]):
         return obs, reward, ended, False, self._get_info(saved=saved, conceded=conceded, ended=ended)
 
     def render(self) -> npt.NDArray[np.uint8] | None:
-        if self.render_mode is None:
-            gym.logger.warn(
-                "You are calling render method without specifying any render mode. "
-                'Pass render_mode="rgb_array" to the constructor or to gym.make.'
-            )
-            return None
-        return self._render_frame()
+        return draw.render_frame_or_warn(self, self._render_frame)
 
     def _render_frame(self, width: int = 360) -> npt.NDArray[np.uint8]:
         half_w, length = self.field_width / 2, self.field_length

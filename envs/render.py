@@ -12,6 +12,7 @@ what is already drawn.
 
 from collections.abc import Callable, Sequence
 
+import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
@@ -249,3 +250,21 @@ class Canvas:
         s = self.supersample
         img = self._buf.reshape(self.height, s, self.width, s, 3).mean(axis=(1, 3))
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+def render_frame_or_warn(
+    env: gym.Env, draw_frame: Callable[[], npt.NDArray[np.uint8]]
+) -> npt.NDArray[np.uint8] | None:
+    """``Env.render`` for both tasks: the frame in ``"rgb_array"`` mode, else Gymnasium's warning.
+
+    :param env: the env being rendered (its ``render_mode`` decides)
+    :param draw_frame: draws the current top-down frame
+    :return: the frame, or None without a render mode
+    """
+    if env.render_mode is None:
+        gym.logger.warn(
+            "You are calling render method without specifying any render mode. "
+            'Pass render_mode="rgb_array" to the constructor or to gym.make.'
+        )
+        return None
+    return draw_frame()
