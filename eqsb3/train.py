@@ -276,19 +276,9 @@ def build_callbacks(
     if uni.enabled:
         from eqsb3.unification import UnificationCallback
 
-        kwargs = dict(
-            a=uni.a,
-            b=uni.b,
-            beta=uni.beta,
-            threshold=uni.threshold,
-            count_on=uni.count_on,
-            min_basis=uni.min_basis,
-            log_figure=uni.log_figure and config.logging.tensorboard,
-            verbose=verbose,
-        )
-        for name in ("weight_rule", "temperature"):  # None: the callback's own default
-            if getattr(uni, name) is not None:
-                kwargs[name] = getattr(uni, name)
+        # every field of the config section is a callback argument; None: the callback's default
+        kwargs = {k: v for k, v in dataclasses.asdict(uni).items() if k != "enabled" and v is not None}
+        kwargs.update(log_figure=uni.log_figure and config.logging.tensorboard, verbose=verbose)
         try:
             unification = UnificationCallback(**kwargs)  # type: ignore[arg-type]
         except (ValueError, TypeError) as exc:

@@ -25,6 +25,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch as th
+from _report import emit  # scripts/_report.py, beside this script
 from stable_baselines3 import DQN
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -97,11 +98,7 @@ def main(argv: list[str] | None = None) -> int:
             for name, value in ratios.items()
         ],
     ]
-    text = "\n".join(lines)
-    print(text)
-    if args.output is not None:
-        args.output.parent.mkdir(parents=True, exist_ok=True)
-        args.output.write_text(text + "\n")
+    emit(lines, args.output)
     return 0
 
 

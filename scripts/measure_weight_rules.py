@@ -25,6 +25,7 @@ from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
+from _report import emit  # scripts/_report.py, beside this script
 from stable_baselines3.common.callbacks import CallbackList, StopTrainingOnMaxEpisodes
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -92,11 +93,7 @@ def main(argv: list[str] | None = None) -> int:
             f"| {rule} | {len(rec)} | {statistics.mean(agree):.3f} | {statistics.mean(tv):.3f} "
             f"| {statistics.median(du):.3f} |"
         )
-    text = "\n".join(lines)
-    print(text)
-    if args.output is not None:
-        args.output.parent.mkdir(parents=True, exist_ok=True)
-        args.output.write_text(text + "\n")
+    emit(lines, args.output)
     return 0
 
 
