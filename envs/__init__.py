@@ -9,8 +9,8 @@ from gymnasium.envs.registration import register, registry
 # Time limits: the scripted ball policy needs about 23 steps (a random one rarely gets the
 # ball within 200); a default goalie shot lasts about 30 steps and at most about 90.
 _ENVS = {
-    "eqsb3/BallChase-v0": dict(entry_point="envs.ball:BallChaseEnv", max_episode_steps=200),
-    "eqsb3/Goalie-v0": dict(entry_point="envs.goalie:GoalieEnv", max_episode_steps=200),
+    "eqsb3/BallChase-v0": dict(entry_point="eqsb3_envs.ball:BallChaseEnv", max_episode_steps=200),
+    "eqsb3/Goalie-v0": dict(entry_point="eqsb3_envs.goalie:GoalieEnv", max_episode_steps=200),
 }
 
 for _env_id, _spec in _ENVS.items():

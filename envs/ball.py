@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from envs import render as draw
+from eqsb3_envs import render as draw
 
 # (linear, angular) speed of each action, as multiples of (linear_speed, angular_speed_deg).
 # Positive angular speed turns counter-clockwise, i.e. to the robot's left.
@@ -113,7 +113,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
        `eqsb3/BallChase-v0`), applied by Gymnasium's `TimeLimit` wrapper. A truncated
        episode is never terminated.
 
-    With the defaults, the hand-written policy `envs.scripted.ball_scripted_policy` gets
+    With the defaults, the hand-written policy `eqsb3_envs.scripted.ball_scripted_policy` gets
     the ball from every one of 1000 seeded placements in about 23 steps on average, so the
     limit is several times the typical episode; a uniformly random policy gets it within
     200 steps in only about 12-16% of the placements.
@@ -139,7 +139,7 @@ class BallChaseEnv(gym.Env[np.ndarray, int]):
 
     ```python
     >>> import gymnasium as gym
-    >>> import envs
+    >>> import eqsb3_envs
     >>> env = gym.make("eqsb3/BallChase-v0", sensor_noise=0.05, fov_deg=120)
     >>> obs, info = env.reset(seed=0)
 

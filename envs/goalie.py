@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from envs import render as draw
+from eqsb3_envs import render as draw
 
 # Actions in order; "left" is -x, the goalie's left as it faces the field (+y).
 ACTION_NAMES: tuple[str, ...] = ("left fast", "left slow", "stop", "right slow", "right fast")
@@ -123,7 +123,7 @@ class GoalieEnv(gym.Env[np.ndarray, int]):
     `eqsb3/Goalie-v0`); with the default sizes and speeds a shot lasts at most about
     90 steps (about 30 on average), so it does not truncate.
 
-    With the defaults, `envs.scripted.goalie_scripted_policy` (keep x near 180) saves
+    With the defaults, `eqsb3_envs.scripted.goalie_scripted_policy` (keep x near 180) saves
     about 99.7% of the shots and a goalie that never moves about 25%.
 
     ## Arguments

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-import envs  # noqa: F401  (registers the env ids)
+import eqsb3_envs  # noqa: F401  (registers the env ids)
 
 Policy = Callable[[npt.NDArray[np.float32]], int]
 
@@ -51,7 +51,7 @@ def goalie_scripted_policy(
 ) -> int:
     """Keep the ball-goal angle ``x = obs[0]`` at 180 degrees.
 
-    ``x < 180`` means the ball is on the goalie's left (see :class:`envs.goalie.GoalieEnv`),
+    ``x < 180`` means the ball is on the goalie's left (see :class:`eqsb3_envs.goalie.GoalieEnv`),
     so the goalie moves left; ``x > 180``, right. Within ``band_deg`` of 180 it stops; beyond
     ``fast_beyond_deg`` it moves fast, in between slowly.
     """

@@ -5,7 +5,7 @@ Public names: :class:`EQ` (the algorithm), :class:`RBFPolicy` (its policy) and
 the paper's tasks, ``eqsb3/BallChase-v0`` and ``eqsb3/Goalie-v0``.
 """
 
-import envs  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)
+import eqsb3_envs  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)
 from eqsb3.eq import EQ
 from eqsb3.policies import RBFPolicy
 from eqsb3.unification import UnificationCallback

@@ -146,7 +146,7 @@ class EvaluationResult:
 
 
 class FunctionPolicy:
-    """Adapt a function ``obs -> action`` (e.g. :func:`envs.scripted.ball_scripted_policy`)
+    """Adapt a function ``obs -> action`` (e.g. :func:`eqsb3_envs.scripted.ball_scripted_policy`)
     to SB3's ``predict``, so a hand-written policy is measured by the same protocol.
 
     :param fn: maps one observation to one action

@@ -1,7 +1,7 @@
 """Render one mid-episode frame of each env to ``results/ball_frame.png`` and ``results/goalie_frame.png``.
 
 Usage: ``python scripts/render_frames.py [--out-dir results] [--seed 3]``. Each env runs an
-episode with its scripted policy (from :mod:`envs.scripted`) once to learn its length, then
+episode with its scripted policy (from :mod:`eqsb3_envs.scripted`) once to learn its length, then
 replays it with the same seed and renders the frame halfway through.
 """
 
@@ -16,7 +16,7 @@ import numpy.typing as npt
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from envs.scripted import Policy, ball_scripted_policy, goalie_scripted_policy
+from eqsb3_envs.scripted import Policy, ball_scripted_policy, goalie_scripted_policy
 
 
 def _run(env: gym.Env, policy: Policy, seed: int, max_steps: int | None) -> int:

@@ -23,7 +23,7 @@ the shipped greedy-safe EQ (``ball_eq``, its settings read from the file) and SB
 after 10, 20, 30, 40, 50, 100, 150, 200 trials (plus a config's own later points, when its
 budget is longer), each over ``--seeds`` training seeds and ``--placements`` random ball
 placements, with 95 % t-intervals over the seeds; the scripted policy
-(:func:`envs.scripted.ball_scripted_policy`, through :class:`eqsb3.evaluation.FunctionPolicy`)
+(:func:`eqsb3_envs.scripted.ball_scripted_policy`, through :class:`eqsb3.evaluation.FunctionPolicy`)
 on the same placements as the reference line; the number of basis functions after 0, 50,
 100, 200 trials beside the paper's 16 / 4.2 / 2.8 / 2.5.
 
@@ -99,9 +99,8 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # run as a file from a checkout: make eqsb3/envs importable
     sys.path.insert(0, str(REPO))
 
-import envs.ball  # noqa: E402
-import envs.goalie  # noqa: E402
-from envs import scripted  # noqa: E402
+import eqsb3_envs.ball  # noqa: E402
+import eqsb3_envs.goalie  # noqa: E402
 from eqsb3.config import Config, check_config, load_config, to_dict  # noqa: E402
 from eqsb3.evaluation import (  # noqa: E402
     CSV_FIELDS,
@@ -110,6 +109,7 @@ from eqsb3.evaluation import (  # noqa: E402
     make_eval_env,
     read_evaluations,
 )
+from eqsb3_envs import scripted  # noqa: E402
 
 PROG = "reproduce_paper"
 RULES: tuple[str, ...] = ("stochastic", "greedy")
@@ -202,7 +202,7 @@ TASKS: dict[str, Task] = {
             Condition("speed_0.15", "linear speed 0.15 (trained 0.1)", {"linear_speed": 0.15}),
         ),
         scripted=scripted.ball_scripted_policy,
-        action_names=envs.ball.ACTION_NAMES,
+        action_names=eqsb3_envs.ball.ACTION_NAMES,
         axis_labels=("ball's image position obs[0] (-1 left, +1 right)", "distance cue obs[1]"),
     ),
     "goalie": Task(
@@ -234,7 +234,7 @@ TASKS: dict[str, Task] = {
             ),
         ),
         scripted=scripted.goalie_scripted_policy,
-        action_names=envs.goalie.ACTION_NAMES,
+        action_names=eqsb3_envs.goalie.ACTION_NAMES,
         axis_labels=("ball-goal angle x (degrees)",),
     ),
 }
@@ -1576,7 +1576,7 @@ def _readme_ball(
     add("## Ball task (section 3)\n")
     add("![ball steps](ball_steps.png)\n")
     add(
-        f"Scripted policy (`envs.scripted.ball_scripted_policy`, same protocol and placements): "
+        f"Scripted policy (`eqsb3_envs.scripted.ball_scripted_policy`, same protocol and placements): "
         f"**{scripted_steps:.1f} steps**, success "
         f"{100 * _scripted_cell(analysis, task, 'success_rate'):.0f}%. "
         f"A miss counts as the time limit ({analysis.limits['ball']} steps). The paper's curves "
@@ -1650,7 +1650,7 @@ def _readme_goalie(
         "goal** (the fraction of the shot's steps with `|180 - x| < 20`, the goalie between ball and goal: "
         "the reward of eq. 32 per step) and the **length of the saved shots** (steps until the save; "
         "recovered exactly from `mean_steps_to_goal = s * saved + (1 - s) * time limit`). "
-        f"Scripted policy (`envs.scripted.goalie_scripted_policy`): save rate "
+        f"Scripted policy (`eqsb3_envs.scripted.goalie_scripted_policy`): save rate "
         f"{100 * _scripted_cell(analysis, task, 'save_rate'):.1f}%, between ball and goal "
         f"{100 * _scripted_cell(analysis, task, 'between_fraction'):.0f}% of the time, saved shots last "
         f"{_scripted_cell(analysis, task, 'saved_length'):.1f} steps. The paper reports no numbers "

@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import envs  # noqa: F401  (registers the env ids)
-from envs.ball import BallChaseEnv
-from envs.scripted import ball_scripted_policy, evaluate_scripted, make_random_policy
+import eqsb3_envs  # noqa: F401  (registers the env ids)
+from eqsb3_envs.ball import BallChaseEnv
+from eqsb3_envs.scripted import ball_scripted_policy, evaluate_scripted, make_random_policy
 
 ENV_ID = "eqsb3/BallChase-v0"
 
@@ -33,7 +33,7 @@ def place(env: gym.Env, robot: tuple[float, float, float], ball: tuple[float, fl
 def test_registered_with_time_limit() -> None:
     env = gym.make(ENV_ID)
     assert env.spec is not None
-    assert env.spec.entry_point == "envs.ball:BallChaseEnv"
+    assert env.spec.entry_point == "eqsb3_envs.ball:BallChaseEnv"
     assert env.spec.max_episode_steps == 200
     assert isinstance(env.unwrapped, BallChaseEnv)
     assert env.observation_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)

@@ -217,7 +217,7 @@ def test_learns_the_ball_task_better_than_random() -> None:
     """Smoke, on the paper's task: 100 trials of EQ (the paper's readings) beat random actions."""
     from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
 
-    from envs.scripted import evaluate_scripted, make_random_policy
+    from eqsb3_envs.scripted import evaluate_scripted, make_random_policy
 
     model = EQ(
         "RBFPolicy",

@@ -113,7 +113,7 @@ def test_result_row_has_the_csv_fields() -> None:
 
 
 def test_scripted_ball_policy_through_the_protocol() -> None:
-    from envs.scripted import ball_scripted_policy
+    from eqsb3_envs.scripted import ball_scripted_policy
 
     env = make_eval_env("eqsb3/BallChase-v0", n_envs=4, seed=1)
     result = evaluate(FunctionPolicy(ball_scripted_policy), env, n_episodes=20, seed=1)

@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import envs  # noqa: F401  (registers the env ids)
-from envs.goalie import GoalieEnv, ball_goal_angle_deg, to_observation_angle
-from envs.scripted import evaluate_scripted, goalie_scripted_policy, goalie_stop_policy
+import eqsb3_envs  # noqa: F401  (registers the env ids)
+from eqsb3_envs.goalie import GoalieEnv, ball_goal_angle_deg, to_observation_angle
+from eqsb3_envs.scripted import evaluate_scripted, goalie_scripted_policy, goalie_stop_policy
 
 ENV_ID = "eqsb3/Goalie-v0"
 LINE = 0.5  # default goalie_line
@@ -44,7 +44,7 @@ def assert_same_info(a: dict[str, Any], b: dict[str, Any]) -> None:
 def test_registered_with_time_limit() -> None:
     env = gym.make(ENV_ID)
     assert env.spec is not None
-    assert env.spec.entry_point == "envs.goalie:GoalieEnv"
+    assert env.spec.entry_point == "eqsb3_envs.goalie:GoalieEnv"
     assert env.spec.max_episode_steps == 200
     assert isinstance(env.unwrapped, GoalieEnv)
     assert env.observation_space == gym.spaces.Box(0.0, 360.0, (1,), np.float32)

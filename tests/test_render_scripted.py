@@ -11,9 +11,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs  # registers the env ids
-from envs.render import Canvas
-from envs.scripted import (
+import eqsb3_envs  # registers the env ids
+from eqsb3_envs.render import Canvas
+from eqsb3_envs.scripted import (
     ball_scripted_policy,
     evaluate_scripted,
     goalie_scripted_policy,
@@ -35,7 +35,7 @@ def run_python(code: str) -> subprocess.CompletedProcess[str]:
 def test_envs_never_imports_eqsb3() -> None:
     code = (
         "import sys, gymnasium as gym\n"
-        "import envs, envs.ball, envs.goalie, envs.render, envs.scripted\n"
+        "import eqsb3_envs, eqsb3_envs.ball, eqsb3_envs.goalie, eqsb3_envs.render, eqsb3_envs.scripted\n"
         "bad = sorted(m for m in sys.modules if m == 'eqsb3' or m.startswith('eqsb3.'))\n"
         "assert not bad, bad\n"
         "for env_id in ('eqsb3/BallChase-v0', 'eqsb3/Goalie-v0'):\n"
@@ -66,8 +66,8 @@ def test_importing_eqsb3_registers_the_envs() -> None:
 def test_importing_envs_twice_is_harmless() -> None:
     import importlib
 
-    importlib.reload(envs)
-    assert gym.spec("eqsb3/BallChase-v0").entry_point == "envs.ball:BallChaseEnv"
+    importlib.reload(eqsb3_envs)
+    assert gym.spec("eqsb3/BallChase-v0").entry_point == "eqsb3_envs.ball:BallChaseEnv"
 
 
 # ---- rendering -------------------------------------------------------------------------------
@@ -90,7 +90,7 @@ def test_render_rgb_array(env_id: str) -> None:
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_render_shows_robot_and_ball_colours(env_id: str) -> None:
-    from envs import render as draw
+    from eqsb3_envs import render as draw
 
     env = gym.make(env_id, render_mode="rgb_array")
     env.reset(seed=2)
