@@ -231,6 +231,27 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray:
     return np.maximum((np.exp(log_p) * (log_p - log_q)).sum(axis=-1), 0.0)  # eq. 14
 
 
+def value_gap_temperature(u_at_centers: np.ndarray, factor: float) -> float:
+    """A temperature tied to the value gaps: ``factor`` x the mean action-value range at the centres.
+
+    ``g = mean_n (max_a U(mu_n, a) - min_a U(mu_n, a))``. The Boltzmann distributions of
+    eqs. 12-13 at ``T = factor * g`` do not change when every reward (hence every ``U``) is
+    multiplied by a positive constant or shifted by one: the K-L term of eq. 16 then means
+    the same thing whatever the reward scale. Where every gap is 0 (e.g. all weights equal)
+    any temperature gives the same uniform distributions; 1 is returned.
+
+    :param u_at_centers: ``U(mu_n, a)``, shape (N, K)
+    :param factor: the temperature in units of the mean gap, > 0
+    :return: the temperature, > 0 and finite
+    """
+    u = np.asarray(u_at_centers, dtype=np.float64)
+    if u.size == 0:
+        return 1.0
+    gap = float(np.mean(u.max(axis=1) - u.min(axis=1)))
+    temperature = factor * gap
+    return temperature if 0.0 < temperature < np.inf else 1.0
+
+
 def similarity_matrix(
     centers: np.ndarray,
     precisions: np.ndarray,
@@ -310,3 +331,34 @@ def merge(
         if normalized_output:
             w_new = w_new / (bn + bm)
     return mu_new, sigma_new, w_new
+
+
+# -------------------------------------------------------------------------- growth
+def nearest_basis(x: np.ndarray, centers: np.ndarray, precisions: np.ndarray) -> tuple[int, float]:
+    """The basis function most active at ``x`` and its squared Mahalanobis distance (eq. 15).
+
+    :param x: one point, shape (d,)
+    :param centers: shape (N, d), N >= 1
+    :param precisions: shape (N, d, d)
+    :return: ``(index, d_n^2(x))``; the largest activation ``B_n(x)`` (eq. 5) is ``exp(-d2 / 2)``
+    """
+    d2 = mahalanobis_sq(np.asarray(x, dtype=np.float64)[None], centers, precisions)[0]  # eq. 15
+    n = int(np.argmin(d2))
+    return n, float(d2[n])
+
+
+def insertion_weights(u_at_x: np.ndarray, normalized_output: bool) -> np.ndarray:
+    """Weights of a new Gaussian centred at ``x`` that leave ``U(x, .)`` unchanged.
+
+    With the unnormalized output of eq. 3, ``U'(x) = U(x) + W_new B_new(x)``, so
+    ``W_new = 0``. With a normalized output, ``U'(x) = (sum_m W_m B_m(x) + W_new) /
+    (sum_m B_m(x) + 1)`` (``B_new(x) = 1``), which equals ``U(x) = sum_m W_m B_m(x) / sum_m
+    B_m(x)`` exactly when ``W_new = U(x)``. Elsewhere ``U`` moves toward ``U(x)`` in the new
+    function's neighbourhood, as a resource-allocating network's new unit does.
+
+    :param u_at_x: ``U(x, .)`` before the insertion, shape (K,)
+    :param normalized_output: whether ``U = sum W B / sum B``
+    :return: ``W_new(.)``, shape (K,)
+    """
+    u = np.asarray(u_at_x, dtype=np.float64)
+    return u.copy() if normalized_output else np.zeros_like(u)

@@ -23,7 +23,9 @@ key takes the default shown)::
     callbacks:
       unification: {enabled: false, a: 1.0, b: 0.5, beta: 0.1, threshold: 0.25,
                     weight_rule: null, count_on: reward, min_basis: 1,
-                    temperature: null, log_figure: true}
+                    temperature: null, gap_temperature: null, log_figure: true}
+      growth: {enabled: false, coverage: 0.1, error_factor: 0.0, error_beta: 0.01,
+               max_basis: null, width: null}
       checkpoint: {enabled: true, save_freq: 10000, save_replay_buffer: false}
       evaluation: {enabled: true, at_trials: [10, 20, 30, 40, 50, 100, 150, 200],
                    every_steps: null, n_episodes: 100, seed: 12345,
@@ -166,6 +168,8 @@ class UnificationConfig:
     :param min_basis: never merge below this many basis functions
     :param temperature: ``T`` of the Boltzmann distributions compared by the K-L term
         (eqs. 12-14); ``None``: the policy's own ``T`` (the paper)
+    :param gap_temperature: instead, that ``T`` as a multiple of the mean action-value gap at
+        the centres (scale-free); ``None``: off
     :param log_figure: draw the basis allocation to TensorBoard (``eq/basis_allocation``)
     """
 
@@ -178,7 +182,30 @@ class UnificationConfig:
     count_on: Literal["reward", "step", "episode"] = "reward"
     min_basis: int = 1
     temperature: float | None = None
+    gap_temperature: float | None = None
     log_figure: bool = True
+
+
+@dataclass
+class GrowthConfig:
+    """Growth of EQ's basis (:class:`eqsb3.Growth`, run by the unification stage); EQ only.
+
+    :param enabled: insert Gaussians where the visited states are poorly covered (beyond
+        the paper); with unification disabled, the stage grows without merging
+    :param coverage: insert at x when the largest activation there is below it
+    :param error_factor: also require ``|TD error| >`` this x its running RMS (0: off)
+    :param error_beta: smoothing rate of the running mean squared TD error
+    :param max_basis: never grow beyond this many basis functions (``None``: no cap)
+    :param width: standard deviation per axis of a function inserted into an empty basis
+        (a number or a list; ``None``: from the observation bounds)
+    """
+
+    enabled: bool = False
+    coverage: float = 0.1
+    error_factor: float = 0.0
+    error_beta: float = 0.01
+    max_basis: int | None = None
+    width: float | list[float] | None = None
 
 
 @dataclass
@@ -226,11 +253,13 @@ class CallbacksConfig:
     """The callbacks of a run.
 
     :param unification: EQ's unification stage
+    :param growth: growth of EQ's basis (part of the unification stage)
     :param checkpoint: periodic checkpoints
     :param evaluation: the paper's evaluation protocol
     """
 
     unification: UnificationConfig = field(default_factory=UnificationConfig)
+    growth: GrowthConfig = field(default_factory=GrowthConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
 

@@ -48,6 +48,11 @@ def plot_basis_allocation(
         fig = ax.figure
     low = np.asarray(policy.grid_bounds[0] if policy.grid_bounds else policy.observation_space.low, float)
     high = np.asarray(policy.grid_bounds[1] if policy.grid_bounds else policy.observation_space.high, float)
+    if not np.all(np.isfinite(low) & np.isfinite(high)):  # infinite bounds: where the functions are
+        sd = np.sqrt(np.einsum("nii->ni", policy.cov_np)) if policy.n_basis else np.ones((1, len(low)))
+        mu = policy.mu_np if policy.n_basis else np.zeros((1, len(low)))
+        low = np.where(np.isfinite(low), low, (mu - 2 * sd).min(axis=0))
+        high = np.where(np.isfinite(high), high, (mu + 2 * sd).max(axis=0))
     k = policy.n_actions
     names = list(action_names) if action_names is not None else [f"a{i}" for i in range(k)]
     palette = [plt.get_cmap("tab10")(i % 10) for i in range(k)]

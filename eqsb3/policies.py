@@ -63,6 +63,11 @@ class RBFPolicy(BasePolicy):
         gradient is the normalized step of eq. 10; identical for a rectangular basis.
     :param initial_value: initial value of every weight ``W_m(a)`` (the paper: 0)
 
+    On an observation space with infinite bounds (e.g. CartPole-v1's velocities) and no
+    explicit ``centers``, the Gaussian basis starts empty (``N = 0``, ``U = 0``): growth
+    (``UnificationCallback(growth=Growth(...))``) places the functions where the agent goes.
+    A policy with no basis function learns nothing.
+
     Far from every Gaussian (possible only with explicit centres on an unbounded space), the
     unnormalized ``U`` is 0 whatever the weights, while the normalized step of eq. 10 still
     goes to the nearest function: repeated visits there keep growing its weights. Use
@@ -154,12 +159,16 @@ class RBFPolicy(BasePolicy):
             if self._user_centers is not None:
                 centers = np.asarray(self._user_centers, dtype=np.float64).reshape(-1, d)
                 cell = (high - low) / np.asarray(grid) if finite else None
-            else:
-                if not finite:
+            elif not finite:
+                if self.grid is not None:
                     raise ValueError(
-                        "the observation space has infinite bounds: a grid cannot be placed; "
-                        "pass policy_kwargs=dict(centers=..., covariances=...)"
+                        f"grid {self.grid} needs finite observation bounds; set grid_bounds, pass "
+                        "centers/covariances, or leave grid unset to start with no basis functions"
                     )
+                # no grid can be placed: start with no basis functions, for growth to place them
+                centers = np.zeros((0, d))
+                cell = None
+            else:
                 _, _, centers = bf.grid_cells(low, high, grid)
                 cell = (high - low) / np.asarray(grid, dtype=np.float64)
             if self._user_covariances is not None:
@@ -170,6 +179,8 @@ class RBFPolicy(BasePolicy):
             elif cell is not None:
                 sigma = self.width_scale * cell  # eq. 5: sigma_i = width_scale x cell size
                 covariances = np.repeat(np.diag(sigma**2)[None], centers.shape[0], axis=0)
+            elif centers.shape[0] == 0:
+                covariances = np.zeros((0, d, d))
             else:
                 raise ValueError("explicit centers on an unbounded space need explicit covariances")
             cell_low = cell_high = np.zeros((0, d))
@@ -262,7 +273,7 @@ class RBFPolicy(BasePolicy):
         return int(self.centers.shape[0])
 
     def set_basis(self, centers: np.ndarray, covariances: np.ndarray, weights: np.ndarray) -> None:
-        """Replace the Gaussian basis (used by the unification stage after a merge).
+        """Replace the Gaussian basis (used by the unification stage after a merge or an insertion).
 
         :param centers: shape (N, d)
         :param covariances: shape (N, d, d)
@@ -292,6 +303,9 @@ class RBFPolicy(BasePolicy):
         if self.basis == "rectangular":
             b = bf.rectangular_activations(x, self.low_np, self.high_np, self.space_high_np)  # eq. 4
             return b, bf.normalize_activations(b)  # eq. 10
+        if self.mu_np.shape[0] == 0:  # no basis function yet: U = 0 and nothing to update
+            b = np.zeros((x.shape[0], 0))
+            return b, b
         # this runs once per step: in-place ufuncs keep it to a few numpy calls
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np

@@ -272,21 +272,38 @@ def build_callbacks(
     named: dict[str, Any] = {}
     callbacks: list[BaseCallback] = []
     verbose = config.logging.verbose
-    uni = config.callbacks.unification
-    if uni.enabled:
+    uni, grow = config.callbacks.unification, config.callbacks.growth
+    if uni.enabled or grow.enabled:
+        from eqsb3.eq import EQ
+        from eqsb3.growth import Growth
         from eqsb3.unification import UnificationCallback
 
-        # every field of the config section is a callback argument; None: the callback's default
+        if grow.enabled and not issubclass(resolve_algorithm(config.algo.name), EQ):
+            raise ConfigError(
+                "callbacks.growth.enabled",
+                f"expected false for algo {config.algo.name!r} (growth needs EQ), found true",
+            )
+        if grow.enabled and config.algo.policy_kwargs.get("basis") == "rectangular":
+            raise ConfigError(
+                "callbacks.growth.enabled",
+                "expected false with algo.policy_kwargs.basis 'rectangular' (only Gaussians grow), "
+                "found true",
+            )
+        # every field of a config section is an argument; None: the default
         kwargs = {k: v for k, v in dataclasses.asdict(uni).items() if k != "enabled" and v is not None}
         kwargs.update(log_figure=uni.log_figure and config.logging.tensorboard, verbose=verbose)
+        grow_kwargs = {k: v for k, v in dataclasses.asdict(grow).items() if k != "enabled"}
+        section = "callbacks.unification"
         try:
-            unification = UnificationCallback(**kwargs)  # type: ignore[arg-type]
+            if grow.enabled:
+                section = "callbacks.growth"
+                kwargs["growth"] = Growth(**grow_kwargs)
+                section = "callbacks.unification"
+            unification = UnificationCallback(merge=uni.enabled, **kwargs)  # type: ignore[arg-type]
         except (ValueError, TypeError) as exc:
             text = " ".join(str(exc).split())
-            raise ConfigError(
-                "callbacks.unification",
-                f"expected values UnificationCallback accepts, found an error: {text}",
-            ) from None
+            name = "Growth" if section == "callbacks.growth" else "UnificationCallback"
+            raise ConfigError(section, f"expected values {name} accepts, found an error: {text}") from None
         if checkpoint is not None:
             state = _sidecar(checkpoint, "unification_", "npz")
             if state.is_file():

@@ -12,6 +12,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Figure, TensorBoardOutputFormat
 
 from eqsb3 import basis as bf
+from eqsb3.growth import Growth
 
 CountOn = Literal["reward", "step", "episode"]
 COUNT_ON: tuple[str, ...] = ("reward", "step", "episode")
@@ -35,7 +36,19 @@ class UnificationCallback(BaseCallback):
     Order within an SB3 step: ``env.step`` -> this callback (``S`` update, maybe a merge) ->
     EQ's ``_store_transition`` applies eqs. 9-10 with the basis as it is after the merge.
 
-    Logs ``eq/n_basis`` and ``eq/merges`` (cumulative) to the SB3 logger and, when a
+    Growth (beyond the paper, off by default): with ``growth=Growth(...)`` the stage also
+    inserts Gaussians where the visited states are poorly covered (:mod:`eqsb3.growth`),
+    before its ``S`` update, at the state each action was taken in. An inserted function is
+    appended last with zero rows and columns of ``S``, like a merged one, so growth and
+    merging mix freely; ``merge=False`` keeps growth alone.
+
+    Scale-free similarity (beyond the paper, off by default): with ``gap_temperature=c``
+    the Boltzmann distributions compared by the K-L term use ``T = c`` x the mean action-value
+    gap at the centres (:func:`eqsb3.basis.value_gap_temperature`) instead of the policy's
+    ``T``: eq. 16 then means the same whatever the reward scale. ``count_on="episode"``
+    makes the counter independent of how often the task rewards.
+
+    Logs ``eq/n_basis``, ``eq/merges`` and ``eq/insertions`` (cumulative) to the SB3 logger and, when a
     TensorBoard output is configured and ``log_figure`` is on, the figure
     ``eq/basis_allocation`` (centres, 1-sigma ellipses, coloured by greedy action, over the
     greedy action map) at the start of training, after every merge and at the end.
@@ -52,6 +65,11 @@ class UnificationCallback(BaseCallback):
     :param min_basis: never merge below this many basis functions
     :param temperature: ``T`` of the Boltzmann distributions compared by the K-L term
         (eqs. 12-14); default: the policy's own ``T`` (eq. 27), as in the paper
+    :param gap_temperature: instead, that ``T`` as a multiple of the mean action-value gap at
+        the centres (scale-free; exclusive with ``temperature``)
+    :param growth: insert basis functions too (:class:`~eqsb3.growth.Growth`); ``None``: the
+        paper (the basis only shrinks)
+    :param merge: merge pairs (the paper); ``False`` with ``growth`` grows only
     :param log_figure: draw the basis allocation to TensorBoard
     :param verbose: 1 prints every merge
     """
@@ -66,6 +84,9 @@ class UnificationCallback(BaseCallback):
         count_on: CountOn = "reward",
         min_basis: int = 1,
         temperature: float | None = None,
+        gap_temperature: float | None = None,
+        growth: Growth | None = None,
+        merge: bool = True,
         log_figure: bool = True,
         verbose: int = 0,
     ) -> None:
@@ -85,6 +106,13 @@ class UnificationCallback(BaseCallback):
         if temperature is not None and not temperature > 0:
             raise ValueError(f"temperature must be > 0, got {temperature}")
         self.temperature = temperature
+        if gap_temperature is not None and not gap_temperature > 0:
+            raise ValueError(f"gap_temperature must be > 0, got {gap_temperature}")
+        if gap_temperature is not None and temperature is not None:
+            raise ValueError("give temperature or gap_temperature, not both")
+        self.gap_temperature = gap_temperature
+        self.growth = growth
+        self.merge_pairs = bool(merge)
         self.log_figure = log_figure
         #: the matrix S of eqs. 17-18, [n, m] = S_nm
         self.S: np.ndarray | None = None
@@ -101,11 +129,33 @@ class UnificationCallback(BaseCallback):
         n = policy.n_basis
         if self.S is None or self.S.shape != (n, n):
             self.S = np.zeros((n, n))  # eq. 17
-        self.logger.record("eq/n_basis", n)
-        self.logger.record("eq/merges", self.n_merges)
+        self._log_counts()
         self._draw()
 
+    @property
+    def n_insertions(self) -> int:
+        """Insertions done so far by growth (0 without growth)."""
+        return 0 if self.growth is None else self.growth.n_insertions
+
+    def _log_counts(self) -> None:
+        self.logger.record("eq/n_basis", self.model.policy.n_basis)
+        self.logger.record("eq/merges", self.n_merges)
+        self.logger.record("eq/insertions", self.n_insertions)
+
+    def _follow_basis(self) -> None:
+        """Give functions appended since ``S`` was last sized zero rows and columns (eq. 17)."""
+        assert self.S is not None
+        n, k = self.model.policy.n_basis, self.S.shape[0]
+        if n > k:
+            s_new = np.zeros((n, n))
+            s_new[:k, :k] = self.S
+            self.S = s_new
+
     def _on_step(self) -> bool:
+        if self.growth is not None:
+            self.grow()
+        if not self.merge_pairs:
+            return True
         if self.count_on == "reward":
             ticks = int(np.count_nonzero(self.locals["rewards"]))
         elif self.count_on == "step":
@@ -117,17 +167,56 @@ class UnificationCallback(BaseCallback):
         return True
 
     # ------------------------------------------------------------------ the stage itself
+    def td_errors(self, x: np.ndarray) -> list[float]:
+        """TD errors (eq. 9) of the latest step's transitions under the current weights.
+
+        ``x`` are the states the actions were taken in; the next states are ``new_obs``, or
+        the terminal observation of an episode that ended (no bootstrap unless truncated).
+        """
+        policy = self.model.policy
+        x_next = np.array(self.locals["new_obs"], dtype=np.float64).reshape(len(x), -1)
+        discounts = np.full(len(x), self.model.gamma)
+        for i in np.flatnonzero(self.locals["dones"]):
+            info = self.locals["infos"][i]
+            if not info.get("TimeLimit.truncated", False):
+                discounts[i] = 0.0
+            if info.get("terminal_observation") is not None:
+                x_next[i] = np.asarray(info["terminal_observation"], dtype=np.float64).reshape(-1)
+        actions = np.asarray(self.locals["actions"]).reshape(-1)
+        u = policy.q_values(x)
+        rewards = np.asarray(self.locals["rewards"], dtype=np.float64)
+        target = rewards + discounts * policy.q_values(x_next).max(axis=1)  # eqs. 9, 11
+        return (target - u[np.arange(len(x)), actions]).tolist()  # eq. 9
+
+    def grow(self) -> int:
+        """Let :attr:`growth` insert functions at the latest step's states (before they are learned).
+
+        :return: the number of functions inserted
+        """
+        assert self.growth is not None and self.S is not None
+        x = np.asarray(self.model._last_obs, dtype=np.float64)  # SB3's state before env.step
+        td = self.td_errors(x) if self.growth.error_factor > 0 else None
+        inserted = self.growth.step(self.model.policy, x, td)
+        if inserted:
+            self._follow_basis()
+            self._log_counts()
+            if self.verbose >= 1:
+                print(f"EQ growth at step {self.num_timesteps}: {self.model.policy.n_basis} functions")
+            self._draw()
+        return inserted
+
+    def kl_temperature(self, u_at_centers: np.ndarray) -> float:
+        """``T`` of the distributions compared by eq. 14: the policy's, fixed, or from the value gaps."""
+        if self.gap_temperature is not None:
+            return bf.value_gap_temperature(u_at_centers, self.gap_temperature)
+        return self.model.policy.temperature if self.temperature is None else self.temperature
+
     def similarities(self) -> np.ndarray:
         """``s_n(m)`` (eq. 16) for the model's current basis, shape (N, N)."""
         policy = self.model.policy
-        return bf.similarity_matrix(
-            policy.mu_np,
-            policy.precisions,
-            policy.q_values(policy.mu_np),  # U(mu_n, .): eqs. 12-13 at the centres
-            policy.temperature if self.temperature is None else self.temperature,
-            self.a,
-            self.b,
-        )
+        u = policy.q_values(policy.mu_np)  # U(mu_n, .): eqs. 12-13 at the centres
+        temperature = self.kl_temperature(u)
+        return bf.similarity_matrix(policy.mu_np, policy.precisions, u, temperature, self.a, self.b)
 
     def update(self, ticks: int = 1) -> bool:
         """Advance ``t`` by ``ticks`` (eq. 18), then merge the most similar pair if above ``th``.
@@ -135,12 +224,13 @@ class UnificationCallback(BaseCallback):
         :return: whether a merge happened
         """
         assert self.S is not None
+        self._follow_basis()
         s = self.similarities()
         keep = (1.0 - self.beta) ** ticks
         self.S = keep * self.S + (1.0 - keep) * s  # eq. 18 applied `ticks` times with the same s
         self.t += ticks
         n_basis = self.S.shape[0]
-        if n_basis <= self.min_basis:
+        if n_basis <= max(self.min_basis, 1):
             return False
         n, m = np.unravel_index(int(np.argmax(self.S)), self.S.shape)
         if not self.S[n, m] > self.threshold:
@@ -166,8 +256,7 @@ class UnificationCallback(BaseCallback):
         s_new[: len(rest), : len(rest)] = self.S[np.ix_(rest, rest)]
         self.S = s_new
         self.n_merges += 1
-        self.logger.record("eq/n_basis", policy.n_basis)
-        self.logger.record("eq/merges", self.n_merges)
+        self._log_counts()
         if self.verbose >= 1:
             print(f"EQ unification at step {self.num_timesteps}: merged {n} and {m}, {policy.n_basis} left")
         self._draw()
@@ -185,7 +274,8 @@ class UnificationCallback(BaseCallback):
         metadata = getattr(self.training_env, "metadata", None) or {}
         fig = plot_basis_allocation(
             self.model.policy,
-            title=f"{self.model.policy.n_basis} basis functions, step {self.num_timesteps}",
+            title=f"{self.model.policy.n_basis} basis functions ({self.n_merges} merges, "
+            f"{self.n_insertions} insertions), step {self.num_timesteps}",
             action_names=metadata.get("action_names"),
             axis_labels=metadata.get("observation_names"),
         )
@@ -195,19 +285,28 @@ class UnificationCallback(BaseCallback):
 
     # ------------------------------------------------------------------ persistence
     def state_dict(self) -> dict[str, Any]:
-        """The callback's state: ``S``, ``t`` and the merge count (JSON and arrays only)."""
-        return {"S": None if self.S is None else self.S.copy(), "t": self.t, "n_merges": self.n_merges}
+        """The callback's state: ``S``, ``t``, the merge count and growth's state (JSON and arrays only)."""
+        state: dict[str, Any] = {
+            "S": None if self.S is None else self.S.copy(),
+            "t": self.t,
+            "n_merges": self.n_merges,
+        }
+        if self.growth is not None:
+            state["growth"] = self.growth.state_dict()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`state_dict`."""
         self.S = None if state["S"] is None else np.asarray(state["S"], dtype=np.float64).copy()
         self.t = int(state["t"])
         self.n_merges = int(state["n_merges"])
+        if self.growth is not None and state.get("growth") is not None:
+            self.growth.load_state_dict(state["growth"])
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the state to an ``.npz`` file (no pickle)."""
         state = self.state_dict()
-        meta = json.dumps({"t": state["t"], "n_merges": state["n_merges"]})
+        meta = json.dumps({key: value for key, value in state.items() if key != "S"})
         s = np.zeros((0, 0)) if state["S"] is None else state["S"]
         buffer = io.BytesIO()
         np.savez(buffer, S=s, has_S=np.array(state["S"] is not None), meta=np.array(meta))
