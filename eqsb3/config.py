@@ -23,7 +23,8 @@ key takes the default shown)::
     callbacks:
       unification: {enabled: false, a: 1.0, b: 0.5, beta: 0.1, threshold: 0.25,
                     weight_rule: null, count_on: reward, min_basis: 1,
-                    temperature: null, gap_temperature: null, log_figure: true}
+                    temperature: null, gap_temperature: null,
+                    log_figure: true}
       growth: {enabled: false, coverage: 0.1, error_factor: 0.0, error_beta: 0.01,
                max_basis: null, width: null}
       checkpoint: {enabled: true, save_freq: 10000, save_replay_buffer: false}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -205,3 +206,20 @@ def test_gap_temperature_similarity_is_finite_and_scale_free(
     # all gaps zero: any temperature, uniform distributions, K-L 0
     flat = np.full((n, k), scale)
     assert bf.value_gap_temperature(flat, 0.3) == 1.0
+
+
+def test_trainer_runs_ball_eq_on_cartpole_with_no_centres(tmp_path: Path) -> None:
+    from eqsb3.train import main
+
+    argv = ["--config", "ball_eq", "--log-dir", str(tmp_path), "--set", "env.id=CartPole-v1"]
+    for key in (
+        "budget.n_episodes=5",
+        "callbacks.evaluation.at_trials=[5]",
+        "callbacks.evaluation.n_episodes=2",
+        "callbacks.checkpoint.enabled=false",
+        "logging.progress_bar=false",
+    ):
+        argv += ["--set", key]
+    assert main(argv) == 0
+    status = json.loads(next(tmp_path.glob("ball_eq/*/status.json")).read_text())
+    assert status["status"] == "completed" and status["n_basis"] > 1

@@ -1,8 +1,12 @@
-# EQ-learning on the ball-chasing task (paper, section 3): 4 x 4 Gaussian basis functions
-# plus unification, with the paper's parameters (alpha, gamma, T, a, b, beta, th), in the
-# greedy-safe variant: the normalized output, optimistic initial values and a floor of 8
-# basis functions make the greedy policy (predict(deterministic=True), SB3's EvalCallback)
-# get the ball too. The paper-faithful variant is ball_eq_paper.yaml. README: "Greedy policy".
+# EQ-learning on the ball-chasing task (paper, section 3), the project's one coherent EQ:
+# the paper's alpha, gamma, b, beta, th and eq. 23 read as value-preserving, with what makes
+# its greedy policy and its Boltzmann rule work and its size found by the criterion, not a
+# floor: the normalized output, optimistic initial values, T = 0.01 (the scale of the
+# normalized values' action gaps), a scale-free similarity (the K-L term at a temperature
+# tied to the value gaps, counted per episode) and growth where states are poorly covered.
+# No hand-placed centres: the grid is the default (4 per finite axis), and on a space with
+# infinite bounds (--set env.id=CartPole-v1) the basis starts empty and grows.
+# The paper-faithful variant is ball_eq_paper.yaml. README: "Self-organization".
 # The default of `python -m eqsb3.train`.
 env:
   id: eqsb3/BallChase-v0        # the paper's ball task: 2-D camera view of the ball, 5 actions
@@ -14,10 +18,9 @@ algo:
   kwargs:
     learning_rate: 0.25         # alpha (eq. 10)
     gamma: 0.99                 # discount (eq. 9)
-    temperature: 0.1            # T of the Boltzmann rule (eq. 27)
+    temperature: 0.01           # T of the Boltzmann rule (eq. 27), on the normalized values' scale
   policy_kwargs:
-    basis: gaussian             # eq. 5 (rectangular, eq. 4, is Q-learning)
-    grid: [4, 4]                # 16 initial basis functions
+    basis: gaussian             # eq. 5 (rectangular, eq. 4, is Q-learning); grid: 4 per finite axis
     normalize_output: true      # U = sum W B / sum B: no inflated values, a greedy policy that works
     initial_value: 1.0          # optimistic: the largest return a reward of 1 allows
 budget:
@@ -26,12 +29,15 @@ seeds: [0]                      # one run per seed; override with --seed 0 1 2
 callbacks:
   unification:
     enabled: true               # merge similar basis functions (eqs. 12-23)
-    a: 1.0                      # weight of the K-L term (eq. 16)
+    a: 50.0                     # weight of the K-L term (eq. 16), at the gap temperature below
     b: 0.5                      # weight of the Mahalanobis term (eq. 16)
     beta: 0.1                   # summation rate of S (eq. 18)
     threshold: 0.25             # th: merge a pair when S_nm > th
-    count_on: reward            # S advances on rewarded steps (the paper)
-    min_basis: 8                # keep enough functions for five greedy action regions
+    gap_temperature: 0.5        # the K-L term's T = 0.5 x the mean action-value gap (scale-free)
+    count_on: episode           # S advances once per episode, however often the task rewards
+  growth:
+    enabled: true               # insert a Gaussian where the largest activation is below coverage
+    coverage: 0.1               # 2.15 standard deviations from every centre
   checkpoint:
     save_freq: 10000            # env steps between checkpoints (checkpoints/)
   evaluation:
