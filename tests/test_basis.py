@@ -172,3 +172,9 @@ def test_sequential_td_update_equals_one_transition_at_a_time() -> None:
     td = bf.sequential_td_update(w, b, phi, b_next, actions, rewards, discounts, 0.25)
     np.testing.assert_allclose(td, td_ref, rtol=1e-12)
     np.testing.assert_allclose(w, w_ref, rtol=1e-12)
+
+
+def test_value_gap_temperature_by_hand() -> None:
+    # gaps (max - min over actions) 2 and 0.5: mean 1.25, times 0.4
+    assert bf.value_gap_temperature(np.array([[1.0, 3.0, 2.0], [0.0, 0.5, 0.25]]), 0.4) == pytest.approx(0.5)
+    assert bf.value_gap_temperature(np.zeros((0, 3)), 0.4) == 1.0

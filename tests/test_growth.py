@@ -223,3 +223,33 @@ def test_trainer_runs_ball_eq_on_cartpole_with_no_centres(tmp_path: Path) -> Non
     assert main(argv) == 0
     status = json.loads(next(tmp_path.glob("ball_eq/*/status.json")).read_text())
     assert status["status"] == "completed" and status["n_basis"] > 1
+
+
+def test_td_errors_of_the_stage_by_hand() -> None:
+    model = _two_gaussian_model(normalize_output=False)
+    stage = UnificationCallback(growth=Growth(error_factor=1.0))
+    model.set_logger(configure(None, []))
+    stage.init_callback(model)
+
+    def u(x: float) -> list[float]:  # eq. 3 by hand: W = [[1, 0], [3, 1]], variances 1 and 4
+        b0, b1 = math.exp(-0.5 * x**2), math.exp(-0.5 * (x - 2.0) ** 2 / 4.0)
+        return [1 * b0 + 3 * b1, 0 * b0 + 1 * b1]
+
+    x = np.array([[0.5], [1.0], [2.0]])
+    stage.locals = {
+        "new_obs": np.array([[1.5], [0.0], [9.0]]),  # env 1 and 2 were reset: see their infos
+        "rewards": np.array([0.5, 1.0, 0.0]),
+        "dones": np.array([False, True, True]),
+        "infos": [
+            {},
+            {"terminal_observation": np.array([3.0])},
+            {"terminal_observation": np.array([-1.0]), "TimeLimit.truncated": True},
+        ],
+        "actions": np.array([1, 0, 1]),
+    }
+    expected = [
+        0.5 + 0.99 * max(u(1.5)) - u(0.5)[1],
+        1.0 + 0.0 - u(1.0)[0],  # terminal: no bootstrap
+        0.0 + 0.99 * max(u(-1.0)) - u(2.0)[1],  # truncated: bootstraps from the terminal observation
+    ]
+    np.testing.assert_allclose(stage.td_errors(x), expected, rtol=1e-12)
