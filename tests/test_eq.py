@@ -198,8 +198,9 @@ def test_learns_better_than_random() -> None:
 def test_refuses_spaces_it_cannot_handle() -> None:
     import gymnasium as gym
 
-    with pytest.raises(ValueError, match="infinite bounds"):
-        EQ("RBFPolicy", "CartPole-v1")
+    with pytest.raises(ValueError, match="finite observation bounds"):
+        EQ("RBFPolicy", "CartPole-v1", policy_kwargs=dict(grid=(2, 2, 2, 2)))
+    assert EQ("RBFPolicy", "CartPole-v1").policy.n_basis == 0  # no grid: starts empty, for growth
     # explicit centres and covariances work on unbounded spaces
     model = EQ(
         "RBFPolicy", "CartPole-v1", policy_kwargs=dict(centers=np.zeros((2, 4)), covariances=np.ones((2, 4)))

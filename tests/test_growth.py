@@ -253,3 +253,17 @@ def test_td_errors_of_the_stage_by_hand() -> None:
         0.0 + 0.99 * max(u(-1.0)) - u(2.0)[1],  # truncated: bootstraps from the terminal observation
     ]
     np.testing.assert_allclose(stage.td_errors(x), expected, rtol=1e-12)
+
+
+def test_growth_with_another_algorithm_is_a_config_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    from eqsb3.train import main
+
+    argv = ["--config", "ball_eq", "--log-dir", str(tmp_path)]
+    for key in ("algo.name=dqn", "algo.policy=null", "algo.kwargs={}", "algo.policy_kwargs={}"):
+        argv += ["--set", key]
+    assert main([*argv, "--set", "callbacks.unification.enabled=false"]) == 2
+    expected = "callbacks.growth.enabled: expected false for algo 'dqn' (growth needs EQ), found true"
+    assert capsys.readouterr().err == f"eqsb3.train: error: {expected}\n"
+    assert not list(tmp_path.glob("*/*"))  # no run folder left behind

@@ -132,6 +132,7 @@ def test_ppo_run(tmp_path: Path) -> None:
         "algo.kwargs={n_steps: 32, batch_size: 16, n_epochs: 1}",
         "algo.policy_kwargs={net_arch: [16]}",
         "callbacks.unification.enabled=false",
+        "callbacks.growth.enabled=false",
     )
     proc = run_cli(
         "eqsb3.train", ["--config", "ball_eq", "--log-dir", str(tmp_path), *sets(*TINY), *extra], tmp_path

@@ -178,7 +178,7 @@ def test_shipped_tune_config_is_valid() -> None:
     plan = load_tune("tune_eq_ball", n_trials=3)
     assert plan.spec.n_trials == 3 and plan.trial_data["after_trials"] == 50
     assert set(plan.space) == {
-        f"callbacks.unification.{k}" for k in ("a", "b", "beta", "threshold", "temperature")
+        f"callbacks.unification.{k}" for k in ("a", "b", "beta", "threshold", "gap_temperature")
     }
     repo = Path(__file__).resolve().parents[1]
     assert (repo / "configs" / "tune_eq_ball.yaml").read_bytes() == (

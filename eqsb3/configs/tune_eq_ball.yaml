@@ -14,12 +14,12 @@ set:                            # overrides of every trial run (dotted keys, as 
 objective:
   after_trials: 50              # mean steps to the ball after this many trials
   rule: stochastic              # the paper's Boltzmann rule (greedy: the argmax)
-space:                          # EQ's constants (paper: a, b, beta, th, T), dotted key -> distribution
-  callbacks.unification.a: {type: float, low: 0.1, high: 10.0, log: true}          # K-L weight (eq. 16)
+space:                          # EQ's constants (paper: a, b, beta, th; ours: c), dotted key
+  callbacks.unification.a: {type: float, low: 1.0, high: 200.0, log: true}         # K-L weight (eq. 16)
   callbacks.unification.b: {type: float, low: 0.05, high: 5.0, log: true}          # Mahalanobis weight (eq. 16)
   callbacks.unification.beta: {type: float, low: 0.01, high: 0.5, log: true}       # S smoothing (eq. 18)
   callbacks.unification.threshold: {type: float, low: 0.02, high: 1.0, log: true}  # th: merge when S > th
-  callbacks.unification.temperature: {type: float, low: 0.02, high: 1.0, log: true}  # T of the K-L term
+  callbacks.unification.gap_temperature: {type: float, low: 0.1, high: 2.0, log: true}  # K-L T / value gap
 n_trials: 40                    # --n-trials replaces it
 sampler:
   seed: 0                       # TPE's seed: the same proposals on a re-run
