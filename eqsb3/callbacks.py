@@ -1,4 +1,4 @@
-"""SB3 callbacks that glue the trainer together: trials, stopping, checkpoints, progress.
+"""SB3 callbacks that glue the trainer together: trials, stopping, checkpoints, evaluation, progress.
 
 A *trial* is the paper's unit: one finished episode. With several training envs the
 trials of all envs are summed (SB3's :class:`StopTrainingOnMaxEpisodes` counts per env).
@@ -14,22 +14,31 @@ schedule goes: EQ learns every step, DQN every ``train_freq`` steps, PPO per rol
 
 from __future__ import annotations
 
-import json
-import os
-import signal
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import (
     BaseCallback,
     CheckpointCallback,
+    EvalCallback,
     ProgressBarCallback,
     StopTrainingOnMaxEpisodes,
 )
+from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
+
+from eqsb3.evaluation import (
+    CSV_FIELDS,
+    ROBUSTNESS_FIELDS,
+    EvaluationResult,
+    Rule,
+    evaluate_conditions,
+    evaluate_rules,
+    tag_suffix,
+)
+from eqsb3.io import deferred_sigint, write_csv, write_json_atomic
 
 
 class TrialCounterMixin:
@@ -168,49 +177,6 @@ def progress_bar_available() -> bool:
     return sb3_callbacks.tqdm is not None
 
 
-@contextmanager
-def deferred_sigint() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) until the block is done, then deliver it to the handler that
-    was in place (by default Python's, which raises ``KeyboardInterrupt``).
-
-    Outside the main thread (where signal handlers cannot be set) it does nothing.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if received:
-            signal.raise_signal(signal.SIGINT)
-
-
-def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    """Write JSON through a temporary file renamed over ``path``.
-
-    :param path: destination
-    :param data: JSON-serializable mapping
-    """
-    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write text through a temporary file renamed over ``path`` (readers never see half a file).
-
-    :param path: destination
-    :param text: the content
-    """
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 class TrialCounter(TrialCounterMixin, BaseCallback):
     """Counts trials (finished episodes over all envs); the trainer's record of progress.
 
@@ -224,3 +190,158 @@ class TrialCounter(TrialCounterMixin, BaseCallback):
     def _on_step(self) -> bool:
         self._count_trials()
         return True
+
+
+class TrialEvalCallback(TrialCounterMixin, EvalCallback):
+    """Evaluate by the paper's protocol after given trial counts and/or every k steps.
+
+    Evaluations after ``N`` trials run one step after trial ``N`` ends (see
+    :mod:`eqsb3.callbacks`), so the model has learned from all ``N`` trials. With several
+    training envs a step can finish several trials; the row then records the actual count.
+    ``eval/*`` tags go to the model's logger; rows are appended to ``csv_path``.
+
+    :param eval_env: the evaluation env (see :func:`make_eval_env`)
+    :param at_trials: trial counts to evaluate after
+    :param every_steps: also evaluate every this many env steps (``None``: never)
+    :param n_eval_episodes: episodes (placements) per rule
+    :param rules: action rules to evaluate; the first ``greedy`` one (else the first) gets
+        the bare ``eval/*`` tags
+    :param seed: seed of every evaluation (see :func:`evaluate`)
+    :param csv_path: the evaluations CSV (``None``: no file)
+    :param final: evaluate when training ends unless that step was just evaluated
+    :param initial_trials: trials already done (when resuming)
+    :param verbose: 1 prints each evaluation
+    """
+
+    def __init__(
+        self,
+        eval_env: VecEnv | gym.Env,
+        at_trials: Sequence[int] | None = (10, 20, 30, 40, 50, 100, 150, 200),
+        every_steps: int | None = None,
+        n_eval_episodes: int = 100,
+        rules: Sequence[Rule] = ("greedy", "stochastic"),
+        seed: int = 12345,
+        csv_path: str | Path | None = None,
+        final: bool = True,
+        initial_trials: int = 0,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(eval_env, n_eval_episodes=n_eval_episodes, eval_freq=0, verbose=verbose, warn=False)
+        self.at_trials = sorted(set(at_trials or ()))
+        self.every_steps = every_steps
+        self.rules = list(rules)
+        self.primary = "greedy" if "greedy" in self.rules else self.rules[0]
+        self.seed = seed
+        self.csv_path = Path(csv_path) if csv_path is not None else None
+        self.final = final
+        self.n_trials = initial_trials
+        self._next_target = sum(1 for n in self.at_trials if n <= initial_trials)
+        self._pending = False
+        self._next_step_eval: int | None = None
+        self.last_eval_timesteps: int | None = None
+        self.last_results: dict[str, EvaluationResult] = {}
+        self.history: list[dict[str, Any]] = []
+
+    def _init_callback(self) -> None:
+        # EvalCallback's warns when training and eval envs differ in type (subproc vs
+        # dummy), which is intended here; only the CSV folder is needed.
+        if self.csv_path is not None:
+            self.csv_path.parent.mkdir(parents=True, exist_ok=True)
+        if self.every_steps:
+            self._next_step_eval = (self.model.num_timesteps // self.every_steps + 1) * self.every_steps
+
+    def _on_step(self) -> bool:
+        due = self._pending
+        self._pending = False
+        if self._count_trials():
+            while (
+                self._next_target < len(self.at_trials) and self.n_trials >= self.at_trials[self._next_target]
+            ):
+                self._next_target += 1
+                self._pending = True
+        if self._next_step_eval is not None and self.num_timesteps >= self._next_step_eval:
+            while self._next_step_eval <= self.num_timesteps:
+                self._next_step_eval += self.every_steps  # type: ignore[operator]
+            due = True
+        if due:
+            self.evaluate_now()
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._pending or (self.final and self.last_eval_timesteps != self.model.num_timesteps):
+            self.num_timesteps = self.model.num_timesteps
+            self.evaluate_now()
+
+    def evaluate_now(self) -> dict[str, EvaluationResult]:
+        """Evaluate the model now by every rule, log the ``eval/*`` tags, append to the CSV.
+
+        :return: results by rule
+        """
+        if self.model.get_vec_normalize_env() is not None:
+            sync_envs_normalization(self.training_env, self.eval_env)
+        results = evaluate_rules(self.model, self.eval_env, self.n_eval_episodes, self.rules, self.seed)  # type: ignore[arg-type]
+        rows = [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
+        if self.csv_path is not None:
+            write_csv(self.csv_path, rows, CSV_FIELDS, append=True)
+        for rule, result in results.items():
+            suffix = tag_suffix(rule, self.primary)
+            self.logger.record(f"eval/mean_steps_to_goal{suffix}", result.mean_steps_to_goal)
+            self.logger.record(f"eval/mean_reward{suffix}", result.mean_reward)
+            if result.successes is not None:
+                self.logger.record(f"eval/success_rate{suffix}", result.success_rate)
+            if self.verbose >= 1:
+                print(
+                    f"Eval after {self.n_trials} trials ({self.num_timesteps} steps), {rule}: "
+                    f"steps to goal {result.mean_steps_to_goal:.1f}, success {result.success_rate:.2f}"
+                )
+        self.logger.record("eval/trials", self.n_trials)
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(self.num_timesteps)
+        primary = results[self.primary]
+        self.last_mean_reward = primary.mean_reward
+        self.best_mean_reward = max(self.best_mean_reward, primary.mean_reward)
+        self.last_eval_timesteps = self.num_timesteps
+        self.last_results = results
+        self.history.extend(rows)
+        return results
+
+
+class RobustnessCallback(BaseCallback):
+    """When training ends, evaluate the final model in other envs than it trained in (the
+    paper's robustness claim), by :func:`eqsb3.evaluation.evaluate_conditions`, into a CSV.
+
+    :param env_id: the training env's id
+    :param env_kwargs: the training env's kwargs
+    :param conditions: condition name -> env kwargs set on top of ``env_kwargs``
+    :param csv_path: the CSV to write (``robustness.csv``; the nominal env comes first)
+    :param n_eval_episodes: episodes per condition and rule
+    :param rules: the action rules
+    :param seed: the evaluation seed (the same placements as every evaluation)
+    :param n_envs: evaluation envs stepped together
+    :param counter: the run's trial counter (for the ``trials`` column)
+    """
+
+    def __init__(
+        self,
+        env_id: str,
+        env_kwargs: dict[str, Any],
+        conditions: dict[str, dict[str, Any]],
+        csv_path: Path,
+        n_eval_episodes: int,
+        rules: Sequence[Rule],
+        seed: int,
+        n_envs: int = 1,
+        counter: TrialCounterMixin | None = None,
+    ) -> None:
+        super().__init__()
+        self.args = (env_id, env_kwargs, conditions, n_eval_episodes, rules, seed, n_envs)
+        self.csv_path = csv_path
+        self.counter = counter
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        trials = self.counter.n_trials if self.counter is not None else None
+        rows = evaluate_conditions(self.model, *self.args, trials=trials, timesteps=self.model.num_timesteps)
+        write_csv(self.csv_path, rows, ROBUSTNESS_FIELDS)

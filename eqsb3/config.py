@@ -27,7 +27,8 @@ key takes the default shown)::
       checkpoint: {enabled: true, save_freq: 10000, save_replay_buffer: false}
       evaluation: {enabled: true, at_trials: [10, 20, 30, 40, 50, 100, 150, 200],
                    every_steps: null, n_episodes: 100, seed: 12345,
-                   rules: [greedy, stochastic], n_envs: 1, final: true}
+                   rules: [greedy, stochastic], n_envs: 1, final: true,
+                   conditions: {}}   # name -> env kwargs: the final model in other envs
     logging:
       tensorboard: true
       progress_bar: auto  # auto (on in a terminal, off when not a TTY or CI=true), true, false
@@ -44,18 +45,26 @@ message is one line naming the key: ``<key>: expected ..., found ...``.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import importlib
 import importlib.resources
 import inspect
-import types
-import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Any, Literal
 
-import yaml
+from eqsb3.schema import (
+    UNKNOWN_KEY_HINTS,
+    ConfigError,
+    apply_overrides,
+    build,
+    check_folder_name,
+    check_positive,
+    dump_yaml,
+    one_line,
+    read_yaml,
+    suggest,
+)
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -85,19 +94,6 @@ RESERVED_ALGO_KWARGS: dict[str, str] = {
 CONFIG_PACKAGE = "eqsb3"
 CONFIG_DIR = "configs"
 DEFAULT_CONFIG = "ball_eq"
-
-
-class ConfigError(ValueError):
-    """A config problem, reported as one line ``<key>: <what was expected, what was found>``.
-
-    :param key: the dotted key (or the command-line option) at fault
-    :param message: what was expected and what was found
-    """
-
-    def __init__(self, key: str, message: str) -> None:
-        super().__init__(f"{key}: {message}")
-        self.key = key
-        self.message = message
 
 
 # ----------------------------------------------------------------------------- schema
@@ -209,6 +205,9 @@ class EvaluationConfig:
         ``stochastic`` (``deterministic=False``: the paper's Boltzmann rule, eq. 27, for EQ)
     :param n_envs: evaluation envs stepped together (faster; results depend on it)
     :param final: evaluate once more when training ends, unless that step was just evaluated
+    :param conditions: robustness: condition name -> env kwargs set on top of ``env.kwargs``;
+        when training ends the final model is evaluated in the nominal env and in each, by
+        every rule, into ``robustness.csv`` (:func:`eqsb3.evaluation.evaluate_conditions`)
     """
 
     enabled: bool = True
@@ -219,6 +218,7 @@ class EvaluationConfig:
     rules: list[Literal["greedy", "stochastic"]] = field(default_factory=lambda: ["greedy", "stochastic"])
     n_envs: int = 1
     final: bool = True
+    conditions: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -278,141 +278,7 @@ class Config:
     logging: LoggingConfig = field(default_factory=LoggingConfig)
 
 
-# ----------------------------------------------------------------------------- types
-def _describe_type(tp: Any) -> str:
-    """A reader's name for a type hint ("an integer", "one of 'a', 'b'", ...)."""
-    origin = get_origin(tp)
-    if tp is Any:
-        return "any value"
-    if origin in (Union, types.UnionType):
-        args = get_args(tp)
-        parts = [_describe_type(a) for a in args if a is not type(None)]
-        if type(None) in args:
-            parts.append("null")
-        return ", ".join(parts[:-1]) + " or " + parts[-1] if len(parts) > 1 else parts[0]
-    if origin is Literal:
-        choices = get_args(tp)
-        return repr(choices[0]) if len(choices) == 1 else "one of " + ", ".join(repr(a) for a in choices)
-    if origin is list:
-        (item,) = get_args(tp)
-        plural = {int: "integers", float: "numbers", str: "strings", bool: "booleans"}
-        return f"a list of {plural.get(item) or '(' + _describe_type(item) + ')'}"
-    if origin is dict or tp is dict:
-        return "a mapping"
-    if dataclasses.is_dataclass(tp):
-        return "a mapping"
-    return {bool: "true/false", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
-
-
-def _describe_value(value: Any) -> str:
-    """A short rendering of a found value with its YAML type."""
-    if value is None:
-        return "null"
-    kind = {bool: "boolean", int: "integer", float: "number", str: "string", list: "list", dict: "mapping"}
-    name = kind.get(type(value), type(value).__name__)
-    text = repr(value)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    return f"{text} ({name})"
-
-
-def _suggest(word: str, choices: Sequence[str]) -> str:
-    """`` (did you mean 'x'?)`` for the closest choice, or an empty string."""
-    match = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean {match[0]!r}?)" if match else ""
-
-
-def _convert(value: Any, tp: Any, key: str) -> Any:
-    """Check ``value`` against the type hint ``tp`` and return it converted.
-
-    :param value: a value parsed from YAML
-    :param tp: the field's type hint
-    :param key: dotted key, for the error message
-    :return: the value (ints become floats for float fields; dataclasses are built)
-    :raises ConfigError: when the value does not fit
-    """
-    origin = get_origin(tp)
-    if tp is Any:
-        return value
-    if dataclasses.is_dataclass(tp):
-        return _build(tp, value, key)
-    if origin in (Union, types.UnionType):
-        args = get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        arms = [a for a in args if a is not type(None)]
-        if len(arms) == 1:  # Optional[X]: X's own, more precise, error
-            try:
-                return _convert(value, arms[0], key)
-            except ConfigError as exc:
-                if exc.key != key:
-                    raise
-                found = _describe_value(value)
-                raise ConfigError(key, f"expected {_describe_type(tp)}, found {found}") from None
-        for arg in args:
-            if arg is type(None):
-                continue
-            try:
-                return _convert(value, arg, key)
-            except ConfigError:
-                continue
-        raise ConfigError(key, f"expected {_describe_type(tp)}, found {_describe_value(value)}")
-    if origin is Literal:
-        choices = get_args(tp)
-        if value in choices and type(value) in {type(c) for c in choices}:
-            return value
-        hint = _suggest(value, [str(c) for c in choices]) if isinstance(value, str) else ""
-        raise ConfigError(key, f"expected {_describe_type(tp)}{hint}, found {_describe_value(value)}")
-    if origin is list:
-        if not isinstance(value, list):
-            raise ConfigError(key, f"expected {_describe_type(tp)}, found {_describe_value(value)}")
-        (item,) = get_args(tp)
-        return [_convert(v, item, f"{key}[{i}]") for i, v in enumerate(value)]
-    if origin is dict or tp is dict:
-        if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
-            raise ConfigError(key, f"expected a mapping with string keys, found {_describe_value(value)}")
-        return dict(value)
-    if tp is bool:
-        if isinstance(value, bool):
-            return value
-    elif tp is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-    elif tp is float:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-    elif tp is str:
-        if isinstance(value, str):
-            return value
-    else:  # pragma: no cover - the schema uses only the types above
-        raise TypeError(f"unsupported type hint {tp!r} for {key}")
-    raise ConfigError(key, f"expected {_describe_type(tp)}, found {_describe_value(value)}")
-
-
-def _build(cls: type, data: Any, prefix: str) -> Any:
-    """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
-
-    :param cls: a schema dataclass
-    :param data: the mapping parsed from YAML
-    :param prefix: dotted key of this section ("" for the top level)
-    :return: an instance of ``cls``
-    :raises ConfigError: on an unknown key or a value of the wrong type
-    """
-    where = prefix or "config"
-    if not isinstance(data, dict):
-        raise ConfigError(where, f"expected a mapping, found {_describe_value(data)}")
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]
-    kwargs = {}
-    for key, value in data.items():
-        dotted = f"{prefix}.{key}" if prefix else str(key)
-        if key not in names:
-            hint = _suggest(str(key), names)
-            if not hint and cls is AlgoConfig:
-                hint = f" (arguments of the algorithm go under algo.kwargs.{key})"
-            raise ConfigError(dotted, f"unknown key{hint}; expected one of {', '.join(names)}")
-        kwargs[key] = _convert(value, hints[key], dotted)
-    return cls(**kwargs)
+UNKNOWN_KEY_HINTS[AlgoConfig] = " (arguments of the algorithm go under algo.kwargs.{key})"
 
 
 def to_dict(config: Config) -> dict[str, Any]:
@@ -432,7 +298,7 @@ def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
     :return: the config, with ``name`` filled in
     :raises ConfigError: on an unknown key, a wrong type or a value out of range
     """
-    config = _build(Config, data, "")
+    config = build(Config, data, "")
     if config.name is None:
         config.name = name or DEFAULT_CONFIG
     _check_values(config)
@@ -446,42 +312,41 @@ def _check_values(config: Config) -> None:
     :raises ConfigError: on the first value out of range
     """
 
-    def positive(key: str, value: int | None, allow_none: bool = True) -> None:
-        if value is None and allow_none:
-            return
-        if value is None or value < 1:
-            raise ConfigError(key, f"expected a positive integer, found {_describe_value(value)}")
-
-    if not config.name or "/" in config.name or config.name in {".", ".."}:
-        raise ConfigError("name", f"expected a folder name without '/', found {_describe_value(config.name)}")
-    positive("env.n_envs", config.env.n_envs, allow_none=False)
-    positive("budget.n_timesteps", config.budget.n_timesteps)
-    positive("budget.n_episodes", config.budget.n_episodes)
+    check_folder_name("name", config.name)
+    check_positive("env.n_envs", config.env.n_envs, allow_none=False)
+    check_positive("budget.n_timesteps", config.budget.n_timesteps)
+    check_positive("budget.n_episodes", config.budget.n_episodes)
     if config.budget.n_timesteps is None and config.budget.n_episodes is None:
         raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
     if not config.seeds:
         raise ConfigError("seeds", "expected a non-empty list of integers, found []")
     if any(s < 0 for s in config.seeds):
         raise ConfigError("seeds", f"expected non-negative integers, found {config.seeds}")
-    positive("callbacks.checkpoint.save_freq", config.callbacks.checkpoint.save_freq, allow_none=False)
+    check_positive("callbacks.checkpoint.save_freq", config.callbacks.checkpoint.save_freq, allow_none=False)
     ev = config.callbacks.evaluation
-    positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)
-    positive("callbacks.evaluation.n_envs", ev.n_envs, allow_none=False)
-    positive("callbacks.evaluation.every_steps", ev.every_steps)
+    check_positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)
+    check_positive("callbacks.evaluation.n_envs", ev.n_envs, allow_none=False)
+    check_positive("callbacks.evaluation.every_steps", ev.every_steps)
     if ev.at_trials is not None:
         for i, n in enumerate(ev.at_trials):
-            positive(f"callbacks.evaluation.at_trials[{i}]", n, allow_none=False)
+            check_positive(f"callbacks.evaluation.at_trials[{i}]", n, allow_none=False)
     if not ev.rules or len(set(ev.rules)) != len(ev.rules):
         raise ConfigError(
             "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
         )
     if ev.seed < 0:
         raise ConfigError("callbacks.evaluation.seed", f"expected a non-negative integer, found {ev.seed}")
+    for name, kwargs in ev.conditions.items():
+        if not isinstance(kwargs, dict):
+            raise ConfigError(
+                f"callbacks.evaluation.conditions.{name}",
+                f"expected a mapping of env kwargs, found {kwargs!r}",
+            )
     uni = config.callbacks.unification
     if not 0.0 <= uni.beta <= 1.0:
         raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")
-    positive("callbacks.unification.min_basis", uni.min_basis, allow_none=False)
-    positive("logging.log_interval", config.logging.log_interval, allow_none=False)
+    check_positive("callbacks.unification.min_basis", uni.min_basis, allow_none=False)
+    check_positive("logging.log_interval", config.logging.log_interval, allow_none=False)
     if config.logging.verbose not in (0, 1, 2):
         raise ConfigError("logging.verbose", f"expected 0, 1 or 2, found {config.logging.verbose}")
 
@@ -517,88 +382,9 @@ def find_config(path_or_name: str | None) -> Path:
     names = ", ".join(sorted(shipped)) or "none"
     raise ConfigError(
         "--config",
-        f"expected a YAML file or a shipped config name ({names}){_suggest(path.stem, list(shipped))}, "
+        f"expected a YAML file or a shipped config name ({names}){suggest(path.stem, list(shipped))}, "
         f"found no such file {path_or_name!r}",
     )
-
-
-def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
-    """Read a YAML mapping.
-
-    :param path: the file
-    :param key: what to name in an error
-    :return: the mapping (``{}`` for an empty file)
-    :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
-    """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(key, f"expected a readable file, found {exc.strerror}: {str(path)!r}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "a syntax error"
-        raise ConfigError(key, f"expected valid YAML, found {problem}{where} in {str(path)!r}") from None
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise ConfigError(key, f"expected a YAML mapping, found {_describe_value(data)} in {str(path)!r}")
-    return data
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML).
-
-    :param text: the option's argument
-    :return: ``(dotted key, value)``
-    :raises ConfigError: on a missing ``=``, an empty key part, or a value that is not YAML
-    """
-    key, sep, raw = text.partition("=")
-    key = key.strip()
-    if not sep or not key or any(not part for part in key.split(".")):
-        raise ConfigError(
-            "--set", f"expected KEY=VALUE with a dotted KEY such as algo.name=dqn, found {text!r}"
-        )
-    try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError:
-        raise ConfigError(key, f"expected a YAML value after '=', found {raw!r}") from None
-    return key, value
-
-
-def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
-    """Apply ``--set`` overrides to raw config data (before the schema checks them).
-
-    Missing intermediate mappings are created, so an unknown key (``algo.nme=...``) is
-    reported by the schema exactly like one written in the file.
-
-    :param data: raw config mapping (not modified)
-    :param overrides: ``KEY=VALUE`` strings, applied in order
-    :return: a new mapping with the overrides applied
-    :raises ConfigError: on a malformed override or one that goes through a non-mapping
-    """
-    import copy
-
-    data = copy.deepcopy(data)
-    for text in overrides:
-        key, value = parse_override(text)
-        parts = key.split(".")
-        node = data
-        for depth, part in enumerate(parts[:-1]):
-            child = node.get(part)
-            if child is None:
-                child = node[part] = {}
-            elif not isinstance(child, dict):
-                where = ".".join(parts[: depth + 1])
-                raise ConfigError(
-                    where,
-                    f"expected a mapping to set {parts[depth + 1]!r} in, found {_describe_value(child)}",
-                )
-            node = child
-        node[parts[-1]] = value
-    return data
 
 
 def load_config(
@@ -631,18 +417,6 @@ def load_config(
     return from_dict(data, name=path.stem)
 
 
-class _Dumper(yaml.SafeDumper):
-    """YAML in block style, except lists of scalars, which stay on one line (``[4, 4]``)."""
-
-
-def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
-    flow = all(not isinstance(item, (list, dict)) for item in data)
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
-
-
-_Dumper.add_representer(list, _represent_list)
-
-
 def dump_config(config: Config, header: str = "") -> str:
     """The config as YAML text that :func:`load_config` reads back to an equal config.
 
@@ -650,9 +424,7 @@ def dump_config(config: Config, header: str = "") -> str:
     :param header: comment lines to put first (without ``#``)
     :return: YAML text
     """
-    lines = "".join(f"# {line}\n" for line in header.splitlines())
-    body = yaml.dump(to_dict(config), Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=100)
-    return lines + body
+    return dump_yaml(to_dict(config), header)
 
 
 # ----------------------------------------------------------------------------- resume paths
@@ -721,7 +493,7 @@ def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
             raise ConfigError(
                 "algo.name",
                 f"expected one of {', '.join(ALGORITHMS)} or module:Class"
-                f"{_suggest(name.lower(), list(ALGORITHMS))}, found {name!r}",
+                f"{suggest(name.lower(), list(ALGORITHMS))}, found {name!r}",
             )
         target = name
     cls = _import_object(target, "algo.name")
@@ -767,7 +539,7 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
     raise ConfigError(
         "algo.policy",
         f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class"
-        f"{_suggest(name, list(aliases))}, found {name!r}",
+        f"{suggest(name, list(aliases))}, found {name!r}",
     )
 
 
@@ -827,7 +599,7 @@ def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[st
         if name not in names:
             raise ConfigError(
                 f"{key}.{name}",
-                f"expected an argument of {cls.__name__}{_suggest(name, names)}, found an unknown one",
+                f"expected an argument of {cls.__name__}{suggest(name, names)}, found an unknown one",
             )
 
 
@@ -869,16 +641,20 @@ def check_config(config: Config) -> Config:
     if bare_id not in registry:
         raise ConfigError(
             "env.id",
-            f"expected a registered Gymnasium env id{_suggest(bare_id, list(registry))}, found {env_id!r}",
+            f"expected a registered Gymnasium env id{suggest(bare_id, list(registry))}, found {env_id!r}",
         )
-    try:
-        env = gym.make(env_id, **config.env.kwargs)
-    except Exception as exc:
-        raise ConfigError(
-            "env.kwargs", f"expected arguments {env_id} accepts, found an error: {_one_line(exc)}"
-        ) from None
-    time_limit = env.spec.max_episode_steps if env.spec is not None else None
-    env.close()
+    conditions = config.callbacks.evaluation.conditions
+    checks = {"env.kwargs": {}, **{f"callbacks.evaluation.conditions.{n}": k for n, k in conditions.items()}}
+    for key, kwargs in checks.items():  # the training env, then each robustness condition
+        try:
+            env = gym.make(env_id, **{**config.env.kwargs, **kwargs})
+        except Exception as exc:
+            raise ConfigError(
+                key, f"expected arguments {env_id} accepts, found an error: {one_line(exc)}"
+            ) from None
+        if key == "env.kwargs":
+            time_limit = env.spec.max_episode_steps if env.spec is not None else None
+        env.close()
     if config.budget.n_timesteps is None and time_limit is None:
         raise ConfigError(
             "budget.n_timesteps",
@@ -915,9 +691,3 @@ def check_config(config: Config) -> Config:
     if config.resume is not None:
         resolve_resume(config.resume)
     return config
-
-
-def _one_line(exc: BaseException) -> str:
-    """An exception as one short line."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return text if len(text) <= 200 else text[:197] + "..."

@@ -25,16 +25,16 @@ trials, each point over many random ball placements. Here:
 * Every evaluation reseeds the evaluation env with the same ``seed``: all evaluations
   (every point of a curve, every algorithm, every training seed) see the same
   placements, which makes the comparisons paired.
-* :class:`TrialEvalCallback` is an :class:`~stable_baselines3.common.callbacks.EvalCallback`
-  that evaluates after given numbers of trials and/or every k steps, by each rule, logs
-  ``eval/mean_steps_to_goal``, ``eval/success_rate``, ``eval/mean_reward`` (greedy rule;
-  the stochastic rule adds the same tags with a ``_stochastic`` suffix) and appends one
-  row per rule to ``evaluations.csv``.
+* :func:`evaluate_conditions` evaluates a model (or a scripted policy) in the training env
+  and in variants of it (sensor noise, another field of view, ...): the robustness test.
+* The callbacks that run this protocol during training (``TrialEvalCallback``,
+  ``RobustnessCallback``) are in :mod:`eqsb3.callbacks`.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 import random
 from collections.abc import Iterator, Sequence
@@ -47,12 +47,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, sync_envs_normalization
-
-from eqsb3.callbacks import TrialCounterMixin
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 Rule = Literal["greedy", "stochastic"]
 RULES: tuple[str, ...] = ("greedy", "stochastic")
@@ -68,6 +65,7 @@ CSV_FIELDS: tuple[str, ...] = (
     "std_reward",
     "mean_episode_length",
 )
+ROBUSTNESS_FIELDS: tuple[str, ...] = ("condition", "env_kwargs", *CSV_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -317,21 +315,6 @@ def evaluate_rules(
     return {rule: evaluate(model, env, n_episodes, rule, seed) for rule in rules}
 
 
-def append_rows(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    """Append rows to an evaluations CSV, writing its header first when it is new.
-
-    :param path: the CSV file
-    :param rows: mappings with the keys of :data:`CSV_FIELDS`
-    """
-    new = not path.exists() or path.stat().st_size == 0
-    with open(path, "a", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(CSV_FIELDS))
-        if new:
-            writer.writeheader()
-        writer.writerows(rows)
-        fh.flush()
-
-
 def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
     """Read an ``evaluations.csv`` back, with numbers parsed.
 
@@ -361,115 +344,40 @@ def tag_suffix(rule: str, primary: str) -> str:
     return "" if rule == primary else f"_{rule}"
 
 
-class TrialEvalCallback(TrialCounterMixin, EvalCallback):
-    """Evaluate by the paper's protocol after given trial counts and/or every k steps.
+def evaluate_conditions(
+    model: BaseAlgorithm | Any,
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    conditions: dict[str, dict[str, Any]],
+    n_episodes: int = 100,
+    rules: Sequence[Rule] = ("greedy", "stochastic"),
+    seed: int = 0,
+    n_envs: int = 1,
+    trials: int | None = None,
+    timesteps: int = 0,
+) -> list[dict[str, Any]]:
+    """:func:`evaluate_rules` in the nominal env and in each condition (the robustness test).
 
-    Evaluations after ``N`` trials run one step after trial ``N`` ends (see
-    :mod:`eqsb3.callbacks`), so the model has learned from all ``N`` trials. With several
-    training envs a step can finish several trials; the row then records the actual count.
-    ``eval/*`` tags go to the model's logger; rows are appended to ``csv_path``.
-
-    :param eval_env: the evaluation env (see :func:`make_eval_env`)
-    :param at_trials: trial counts to evaluate after
-    :param every_steps: also evaluate every this many env steps (``None``: never)
-    :param n_eval_episodes: episodes (placements) per rule
-    :param rules: action rules to evaluate; the first ``greedy`` one (else the first) gets
-        the bare ``eval/*`` tags
-    :param seed: seed of every evaluation (see :func:`evaluate`)
-    :param csv_path: the evaluations CSV (``None``: no file)
-    :param final: evaluate when training ends unless that step was just evaluated
-    :param initial_trials: trials already done (when resuming)
-    :param verbose: 1 prints each evaluation
+    :param model: anything with SB3's ``predict`` (a model, a :class:`FunctionPolicy`)
+    :param env_id: the env id
+    :param env_kwargs: the nominal env's kwargs
+    :param conditions: condition name -> kwargs set on top of ``env_kwargs``
+    :param n_episodes: episodes per condition and rule
+    :param rules: the action rules
+    :param seed: the evaluation seed (the same placements in every condition)
+    :param n_envs: evaluation envs stepped together
+    :param trials: the ``trials`` column
+    :param timesteps: the ``timesteps`` column
+    :return: rows with the keys of :data:`ROBUSTNESS_FIELDS`, ``nominal`` first
     """
-
-    def __init__(
-        self,
-        eval_env: VecEnv | gym.Env,
-        at_trials: Sequence[int] | None = (10, 20, 30, 40, 50, 100, 150, 200),
-        every_steps: int | None = None,
-        n_eval_episodes: int = 100,
-        rules: Sequence[Rule] = ("greedy", "stochastic"),
-        seed: int = 12345,
-        csv_path: str | Path | None = None,
-        final: bool = True,
-        initial_trials: int = 0,
-        verbose: int = 0,
-    ) -> None:
-        super().__init__(eval_env, n_eval_episodes=n_eval_episodes, eval_freq=0, verbose=verbose, warn=False)
-        self.at_trials = sorted(set(at_trials or ()))
-        self.every_steps = every_steps
-        self.rules = list(rules)
-        self.primary = "greedy" if "greedy" in self.rules else self.rules[0]
-        self.seed = seed
-        self.csv_path = Path(csv_path) if csv_path is not None else None
-        self.final = final
-        self.n_trials = initial_trials
-        self._next_target = sum(1 for n in self.at_trials if n <= initial_trials)
-        self._pending = False
-        self._next_step_eval: int | None = None
-        self.last_eval_timesteps: int | None = None
-        self.last_results: dict[str, EvaluationResult] = {}
-        self.history: list[dict[str, Any]] = []
-
-    def _init_callback(self) -> None:
-        # EvalCallback's warns when training and eval envs differ in type (subproc vs
-        # dummy), which is intended here; only the CSV folder is needed.
-        if self.csv_path is not None:
-            self.csv_path.parent.mkdir(parents=True, exist_ok=True)
-        if self.every_steps:
-            self._next_step_eval = (self.model.num_timesteps // self.every_steps + 1) * self.every_steps
-
-    def _on_step(self) -> bool:
-        due = self._pending
-        self._pending = False
-        if self._count_trials():
-            while (
-                self._next_target < len(self.at_trials) and self.n_trials >= self.at_trials[self._next_target]
-            ):
-                self._next_target += 1
-                self._pending = True
-        if self._next_step_eval is not None and self.num_timesteps >= self._next_step_eval:
-            while self._next_step_eval <= self.num_timesteps:
-                self._next_step_eval += self.every_steps  # type: ignore[operator]
-            due = True
-        if due:
-            self.evaluate_now()
-        return True
-
-    def _on_training_end(self) -> None:
-        if self._pending or (self.final and self.last_eval_timesteps != self.model.num_timesteps):
-            self.num_timesteps = self.model.num_timesteps
-            self.evaluate_now()
-
-    def evaluate_now(self) -> dict[str, EvaluationResult]:
-        """Evaluate the model now by every rule, log the ``eval/*`` tags, append to the CSV.
-
-        :return: results by rule
-        """
-        if self.model.get_vec_normalize_env() is not None:
-            sync_envs_normalization(self.training_env, self.eval_env)
-        results = evaluate_rules(self.model, self.eval_env, self.n_eval_episodes, self.rules, self.seed)  # type: ignore[arg-type]
-        rows = [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
-        if self.csv_path is not None:
-            append_rows(self.csv_path, rows)
-        for rule, result in results.items():
-            suffix = tag_suffix(rule, self.primary)
-            self.logger.record(f"eval/mean_steps_to_goal{suffix}", result.mean_steps_to_goal)
-            self.logger.record(f"eval/mean_reward{suffix}", result.mean_reward)
-            if result.successes is not None:
-                self.logger.record(f"eval/success_rate{suffix}", result.success_rate)
-            if self.verbose >= 1:
-                print(
-                    f"Eval after {self.n_trials} trials ({self.num_timesteps} steps), {rule}: "
-                    f"steps to goal {result.mean_steps_to_goal:.1f}, success {result.success_rate:.2f}"
+    rows = []
+    for name, kwargs in {"nominal": {}, **conditions}.items():
+        env = make_eval_env(env_id, {**env_kwargs, **kwargs}, n_envs=n_envs, seed=seed)
+        try:
+            for result in evaluate_rules(model, env, n_episodes, rules, seed).values():
+                rows.append(
+                    {"condition": name, "env_kwargs": json.dumps(kwargs), **result.row(trials, timesteps)}
                 )
-        self.logger.record("eval/trials", self.n_trials)
-        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        self.logger.dump(self.num_timesteps)
-        primary = results[self.primary]
-        self.last_mean_reward = primary.mean_reward
-        self.best_mean_reward = max(self.best_mean_reward, primary.mean_reward)
-        self.last_eval_timesteps = self.num_timesteps
-        self.last_results = results
-        self.history.extend(rows)
-        return results
+        finally:
+            env.close()
+    return rows

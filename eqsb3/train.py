@@ -56,13 +56,13 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from eqsb3.callbacks import (
+    RobustnessCallback,
     RunCheckpointCallback,
     StopTrainingOnMaxTrials,
     TrialCounter,
+    TrialEvalCallback,
     TrialProgressBarCallback,
     progress_bar_available,
-    write_json_atomic,
-    write_text_atomic,
 )
 from eqsb3.config import (
     Config,
@@ -74,7 +74,8 @@ from eqsb3.config import (
     resolve_algorithm,
     resolve_resume,
 )
-from eqsb3.evaluation import EvaluationResult, TrialEvalCallback, make_eval_env, time_limit_of
+from eqsb3.evaluation import EvaluationResult, make_eval_env, time_limit_of
+from eqsb3.io import write_json_atomic, write_text_atomic
 
 PROG = "eqsb3.train"
 EXIT_CONFIG_ERROR = 2
@@ -313,6 +314,20 @@ def build_callbacks(
         )
         callbacks.append(evaluation)
         named["evaluation"] = evaluation
+        if ev.conditions:
+            callbacks.append(
+                RobustnessCallback(
+                    config.env.id,
+                    config.env.kwargs,
+                    ev.conditions,
+                    run_dir / "robustness.csv",
+                    ev.n_episodes,
+                    ev.rules,  # type: ignore[arg-type]
+                    ev.seed,
+                    ev.n_envs,
+                    counter,
+                )
+            )
     if config.budget.n_episodes is not None:
         callbacks.append(StopTrainingOnMaxTrials(config.budget.n_episodes, initial_trials, verbose=verbose))
     ck = config.callbacks.checkpoint

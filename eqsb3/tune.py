@@ -18,7 +18,8 @@ A tune config is a YAML mapping (every key is optional)::
       after_trials: null  # the paper's metric after this many trials; null: budget.n_episodes.
                           # It must be an evaluation point (callbacks.evaluation.at_trials,
                           # or the budget's last trial with callbacks.evaluation.final)
-      rule: stochastic    # greedy or stochastic (for EQ the paper's Boltzmann rule, eq. 27)
+      rule: greedy        # the rule the tuned config is meant to act by: greedy (argmax, SB3's
+                          # predict(deterministic=True)) or stochastic (EQ: the Boltzmann rule, eq. 27)
     space:                # dotted key -> a distribution, applied after set and overrides
       callbacks.unification.a: {type: float, low: 0.1, high: 10.0, log: true}
       callbacks.unification.min_basis: {type: int, low: 1, high: 8}
@@ -28,37 +29,28 @@ A tune config is a YAML mapping (every key is optional)::
       seed: 0             # seed of the TPE sampler (null: not reproducible)
       n_startup_trials: 10  # random trials before TPE takes over
 
-**The objective** of a trial is the paper's metric: mean steps to the goal (the ball) after
-``objective.after_trials`` trials, by ``objective.rule``, read from each run's
-``evaluations.csv`` (so over ``callbacks.evaluation.n_episodes`` fixed placements), averaged
-over the seeds; lower is better. Each trial's runs are ordinary trainer runs in
-``<log-dir>/<name>/trial_<id>/<algo>_seed<N>_<timestamp>/`` (TensorBoard opens the tune
-folder like a sweep's). At the end the tune folder also holds:
+**The objective** of a trial is the paper's metric, mean steps to the goal after
+``objective.after_trials`` trials by ``objective.rule``, read from each run's
+``evaluations.csv`` and averaged over the seeds (lower is better). A trial's runs are ordinary
+trainer runs in ``<log-dir>/<name>/trial_<id>/`` (TensorBoard and :mod:`eqsb3.report` open
+the tune folder like a sweep's), which also gets ``tune_trials.csv`` / ``tune_summary.json``
+(every trial's parameters, objective, per-seed values, run folders, error) and ``best.yaml``
+(the best trial's full training config, ready for ``python -m eqsb3.train --config``).
 
-* ``tune_trials.csv`` / ``tune_summary.json``: every trial's parameters, objective, per-seed
-  values, run folders and error;
-* ``best.yaml``: the best trial's full training config (the base config, ``set``,
-  ``overrides`` and the best parameters; ``seeds`` as tuned), ready for
-  ``python -m eqsb3.train --config best.yaml``.
+**Backends.** ``ray`` (default): :class:`ray.tune.Tuner` with Optuna's TPE sampler through
+``OptunaSearch``, one CPU per trial, on a new local Ray instance or with ``--address`` on a
+cluster (with a shared log dir). ``local``: the same sampler through Optuna's ask-and-tell
+interface on the worker processes of :mod:`eqsb3.sweep`, without Ray. Both need Optuna (the
+``ray`` extra); checking a tune config does not.
 
-**Backends.** ``ray`` (the default) runs :class:`ray.tune.Tuner` with
-:class:`ray.tune.search.optuna.OptunaSearch` (Optuna's TPE sampler), one CPU per trial, on a
-new local Ray instance or with ``--address`` on an existing cluster (the log dir must then
-be on a file system all nodes share). ``local`` runs the same TPE sampler through Optuna's
-ask-and-tell interface on the process pool of :mod:`eqsb3.sweep`, without Ray. Both need
-the ``ray`` extra (``pip install "eqsb3[ray]"``: Ray Tune and Optuna).
-
-Config errors are reported before anything runs, as one line on stderr naming the key,
-with exit status 2. The exit status is 0 when a best config was written, 1 when every
-trial failed, 130 after Ctrl-C.
+Config errors are one line on stderr naming the key, exit status 2, before anything runs.
+Exit status 0: a best config was written; 1: every trial failed; 130: interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import functools
-import io
 import json
 import os
 import signal
@@ -71,28 +63,27 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, Literal
 
-from eqsb3.callbacks import write_json_atomic, write_text_atomic
-from eqsb3.config import (
-    Config,
+from eqsb3.config import Config, check_config, dump_config, find_config, from_dict
+from eqsb3.evaluation import read_evaluations
+from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
+from eqsb3.schema import (
     ConfigError,
-    _build,
-    _describe_value,
     apply_overrides,
-    check_config,
-    dump_config,
-    find_config,
-    from_dict,
+    build,
+    check_folder_name,
+    check_seeds,
+    describe_value,
+    format_override,
     parse_override,
     read_yaml,
 )
-from eqsb3.evaluation import read_evaluations
 from eqsb3.sweep import (
     RAY_INSTALL_HINT,
     Job,
     Outcome,
+    add_backend_options,
+    check_backend,
     default_workers,
-    format_override,
-    import_ray,
     ray_session,
     run_local,
 )
@@ -130,11 +121,13 @@ class ObjectiveConfig:
 
     :param after_trials: mean steps to the goal after this many trials (``None``: the budget's
         ``n_episodes``)
-    :param rule: ``greedy`` or ``stochastic`` (EQ: the Boltzmann rule, eq. 27)
+    :param rule: the action rule the tuned config is meant to be used with: ``greedy`` (the
+        default, what ``predict(deterministic=True)`` and SB3's EvalCallback do) or
+        ``stochastic`` (EQ: the paper's Boltzmann rule, eq. 27)
     """
 
     after_trials: int | None = None
-    rule: Literal["greedy", "stochastic"] = "stochastic"
+    rule: Literal["greedy", "stochastic"] = "greedy"
 
 
 @dataclass
@@ -320,14 +313,12 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     :raises ConfigError: on the first problem (one line naming the key)
     """
     if not isinstance(data, dict):
-        raise ConfigError("config", f"expected a mapping, found {_describe_value(data)}")
-    spec = _build(TuneConfig, data, "")
+        raise ConfigError("config", f"expected a mapping, found {describe_value(data)}")
+    spec = build(TuneConfig, data, "")
     if spec.name is None:
         spec.name = name or "tune"
-    if not spec.name or "/" in spec.name or spec.name in {".", ".."}:
-        raise ConfigError("name", f"expected a folder name without '/', found {_describe_value(spec.name)}")
-    if not spec.seeds or any(s < 0 for s in spec.seeds) or len(set(spec.seeds)) != len(spec.seeds):
-        raise ConfigError("seeds", f"expected distinct non-negative integers, found {spec.seeds}")
+    check_folder_name("name", spec.name)
+    check_seeds("seeds", spec.seeds)
     if spec.n_trials < 1:
         raise ConfigError("n_trials", f"expected a positive integer, found {spec.n_trials}")
     if spec.sampler.n_startup_trials < 0:
@@ -336,7 +327,7 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
         )
     if not spec.space:
         raise ConfigError("space", "expected at least one key to tune, found none")
-    space = {key: _build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}
+    space = {key: build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}
     candidate = Path(spec.config)
     if not candidate.is_file() and source is not None and (source.parent / candidate).is_file():
         path = (source.parent / candidate).resolve()
@@ -524,21 +515,15 @@ def _tune_ray(
         trainable = tune.with_resources(
             functools.partial(_ray_trainable, trial_data=plan.trial_data, log_dir=str(tune_dir)), {"cpu": 1}
         )
-        tuner = tune.Tuner(
-            trainable,
-            tune_config=tune.TuneConfig(
-                search_alg=searcher,
-                num_samples=n_total,
-                max_concurrent_trials=limit,
-            ),
-            run_config=tune.RunConfig(
-                name=f"{plan.name}_{datetime.now().strftime('%Y%m%d-%H%M%S')}",
-                storage_path=str(tune_dir / "ray"),
-                verbose=0,
-                callbacks=[Progress()],
-                failure_config=tune.FailureConfig(max_failures=0),
-            ),
+        run_config = tune.RunConfig(
+            name=f"{plan.name}_{datetime.now().strftime('%Y%m%d-%H%M%S')}",
+            storage_path=str(tune_dir / "ray"),
+            verbose=0,
+            callbacks=[Progress()],
+            failure_config=tune.FailureConfig(max_failures=0),
         )
+        tune_config = tune.TuneConfig(search_alg=searcher, num_samples=n_total, max_concurrent_trials=limit)
+        tuner = tune.Tuner(trainable, tune_config=tune_config, run_config=run_config)
         signums = [signal.SIGINT, *([signal.SIGUSR1] if hasattr(signal, "SIGUSR1") else [])]
         handlers = {signum: signal.getsignal(signum) for signum in signums}
         try:
@@ -550,34 +535,21 @@ def _tune_ray(
                         signal.signal(signum, handler)
         rows = []
         for result in grid:
-            metrics = result.metrics or {}
-            trial_id = metrics.get("trial_id") or Path(str(result.path)).name
-            params = {k: (result.config or {}).get(k) for k in plan.space}
+            metrics, params = result.metrics or {}, {k: (result.config or {}).get(k) for k in plan.space}
+            row = {
+                "trial": f"trial_{metrics.get('trial_id') or Path(str(result.path)).name}",
+                "params": params,
+            }
             if result.error is None and METRIC in metrics:
-                rows.append(
-                    {
-                        "trial": metrics.get("group") or f"trial_{trial_id}",
-                        "status": "completed",
-                        "objective": float(metrics[METRIC]),
-                        "params": params,
-                        "per_seed": [metrics.get(f"seed_{s}") for s in plan.trial_data["seeds"]],
-                        "run_dirs": json.loads(metrics.get("run_dirs") or "[]"),
-                        "error": None,
-                    }
+                row.update(trial=metrics.get("group") or row["trial"], status="completed", error=None)
+                row.update(
+                    objective=float(metrics[METRIC]), run_dirs=json.loads(metrics.get("run_dirs") or "[]")
                 )
+                row["per_seed"] = [metrics.get(f"seed_{s}") for s in plan.trial_data["seeds"]]
             else:
                 error = _last_line(result.error) if result.error is not None else "no result (stopped)"
-                rows.append(
-                    {
-                        "trial": f"trial_{trial_id}",
-                        "status": "failed",
-                        "objective": None,
-                        "params": params,
-                        "per_seed": [],
-                        "run_dirs": [],
-                        "error": error,
-                    }
-                )
+                row.update(status="failed", objective=None, per_seed=[], run_dirs=[], error=error)
+            rows.append(row)
         return rows, len(rows) < n_total  # fewer results than trials: Ctrl-C stopped it
 
 
@@ -662,30 +634,17 @@ def write_best(plan: TunePlan, best: dict[str, Any], path: Path, n_completed: in
 
 
 def _write_trials(tune_dir: Path, plan: TunePlan, rows: list[dict[str, Any]], info: dict[str, Any]) -> None:
-    buffer = io.StringIO()
-    keys = list(plan.space)
-    fields = [
-        "trial",
-        "status",
-        "objective",
-        *keys,
-        *(f"seed_{s}" for s in plan.trial_data["seeds"]),
-        "error",
-    ]
-    writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        out = {
-            "trial": row["trial"],
-            "status": row["status"],
-            "objective": row.get("objective"),
-            "error": row.get("error"),
+    seeds = plan.trial_data["seeds"]
+    table = [
+        {
+            **row,
+            **(row.get("params") or {}),
+            **{f"seed_{s}": v for s, v in zip(seeds, row.get("per_seed") or [], strict=False)},
         }
-        out.update({k: (row.get("params") or {}).get(k) for k in keys})
-        per_seed = row.get("per_seed") or []
-        out.update({f"seed_{s}": v for s, v in zip(plan.trial_data["seeds"], per_seed, strict=False)})
-        writer.writerow({k: "" if v is None else v for k, v in out.items()})
-    write_text_atomic(tune_dir / "tune_trials.csv", buffer.getvalue())
+        for row in rows
+    ]
+    fields = ["trial", "status", "objective", *plan.space, *(f"seed_{s}" for s in seeds), "error"]
+    write_csv(tune_dir / "tune_trials.csv", table, fields)
     write_json_atomic(tune_dir / "tune_summary.json", {**info, "trials": rows})
 
 
@@ -709,14 +668,7 @@ def run_tune(
     :raises ConfigError: when Ray / Optuna are missing, an option is invalid, or the tune folder
         already holds a finished search
     """
-    if backend not in ("ray", "local"):
-        raise ConfigError("--backend", f"expected ray or local, found {backend!r}")
-    if max_concurrent is not None and max_concurrent < 1:
-        raise ConfigError("--max-concurrent", f"expected a positive integer, found {max_concurrent}")
-    if address is not None and backend != "ray":
-        raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
-    if backend == "ray":
-        import_ray()
+    check_backend(backend, address, max_concurrent, choices=("ray", "local"))
     import_optuna()
 
     def say(text: str) -> None:
@@ -790,27 +742,10 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Shipped tune config: tune_eq_ball.",
     )
     parser.add_argument(
-        "--config", required=True, metavar="FILE|NAME", help="the tune config (a file or a shipped name)"
+        "--config", required=True, metavar="FILE|NAME", help="the tune config (a file or a name)"
     )
     parser.add_argument("--n-trials", type=int, metavar="N", help="number of trials (replaces n_trials)")
-    parser.add_argument(
-        "--backend",
-        default="ray",
-        choices=("ray", "local"),
-        help="Ray Tune (default) or Optuna on a local pool",
-    )
-    parser.add_argument(
-        "--address", metavar="ADDR", help="with --backend ray: join this cluster (auto, HOST:PORT)"
-    )
-    parser.add_argument("--max-concurrent", type=int, metavar="N", help="trials at once (default: the cores)")
-    parser.add_argument("--log-dir", default="runs", help="where the tune folder goes (default: runs)")
-    parser.add_argument(
-        "--seed", type=int, nargs="+", metavar="N", help="seeds of every trial (replaces seeds)"
-    )
-    parser.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a key of every trial run"
-    )
-    parser.add_argument("--name", help="the tune folder's name (replaces name)")
+    add_backend_options(parser, ("ray", "local"), "trials")
     return parser
 
 
@@ -824,16 +759,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.n_trials is not None and args.n_trials < 1:
             raise ConfigError("--n-trials", f"expected a positive integer, found {args.n_trials}")
-        if args.max_concurrent is not None and args.max_concurrent < 1:
-            raise ConfigError("--max-concurrent", f"expected a positive integer, found {args.max_concurrent}")
-        if args.address is not None and args.backend != "ray":
-            raise ConfigError("--address", f"expected --backend ray with it, found --backend {args.backend}")
-        if args.backend == "ray":
-            import_ray()
-        import_optuna()
+        check_backend(args.backend, args.address, args.max_concurrent, choices=("ray", "local"))
         plan = load_tune(
             args.config, overrides=args.set, seeds=args.seed, n_trials=args.n_trials, name=args.name
         )
+        import_optuna()
         result = run_tune(
             plan, args.log_dir, backend=args.backend, address=args.address, max_concurrent=args.max_concurrent
         )

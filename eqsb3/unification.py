@@ -180,7 +180,7 @@ class UnificationCallback(BaseCallback):
             return
         if not any(isinstance(f, TensorBoardOutputFormat) for f in self.logger.output_formats):
             return
-        from eqsb3.plotting import plot_basis_allocation
+        from eqsb3.basis_figure import plot_basis_allocation
 
         metadata = getattr(self.training_env, "metadata", None) or {}
         fig = plot_basis_allocation(

@@ -16,12 +16,11 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 
 from eqsb3 import EQ
-from eqsb3.callbacks import StopTrainingOnMaxTrials, TrialCounter
+from eqsb3.callbacks import StopTrainingOnMaxTrials, TrialCounter, TrialEvalCallback
 from eqsb3.evaluation import (
     CSV_FIELDS,
     EvaluationResult,
     FunctionPolicy,
-    TrialEvalCallback,
     evaluate,
     evaluate_rules,
     make_eval_env,

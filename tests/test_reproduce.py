@@ -1,69 +1,51 @@
-"""scripts/reproduce_paper.py: a tiny ``--quick`` run end to end, and its statistics."""
+"""The paper's reproduction: its two sweep configs, the report, and scripts/reproduce_paper.py end to end."""
 
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
-import math
+import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 
 import pytest
-from conftest import REPO, cli_env
+import yaml
+from conftest import REPO, cli_env, run_cli
 
 from eqsb3.config import check_config, load_config
-
-sys.path.insert(0, str(REPO / "scripts"))
-import reproduce_paper as rp
+from eqsb3.report import PAPER_TASKS, task_metrics
 
 TINY = (
-    "--quick",
-    "--seeds",
-    "2",
-    "--placements",
-    "4",
-    "--ball-trials",
-    "2",
-    "4",
-    "--goalie-trials",
-    "2",
-    "4",
-    "--set",
     "env.kwargs.max_episode_steps=25",
-    "--set",
+    "budget.n_episodes=4",
+    "callbacks.evaluation.at_trials=[2, 4]",
+    "callbacks.evaluation.n_episodes=4",
     "callbacks.checkpoint.enabled=false",
-    "--set",
     "logging.tensorboard=false",
 )
 CSVS = (
-    "entries.csv",
-    "runs.csv",
-    "evaluations_all.csv",
-    "ball_curves.csv",
-    "ball_basis.csv",
-    "ball_allocation.csv",
-    "goalie_curves.csv",
-    "goalie_basis.csv",
-    "goalie_allocation.csv",
-    "basis_over_trials.csv",
-    "scripted.csv",
-    "robustness.csv",
-    "robustness_raw.csv",
+    "runs",
+    "scripted",
+    "robustness",
+    *(f"{t}_{k}" for t in ("ball", "goalie") for k in ("curves", "basis")),
 )
-PNGS = (
-    "ball_steps.png",
-    "ball_basis.png",
-    "ball_allocation.png",
-    "goalie_curves.png",
-    "goalie_basis.png",
-    "goalie_allocation.png",
-    "robustness.png",
-)
+PNGS = ("ball_curves", "ball_basis", "ball_allocation", "goalie_curves", "goalie_basis", "robustness")
 
 
 def read_csv(path: Path) -> list[dict[str, str]]:
     with open(path, newline="", encoding="utf-8") as fh:
         return list(csv.DictReader(fh))
+
+
+def script() -> ModuleType:
+    """scripts/reproduce_paper.py as a module (loaded from its file, not from sys.path)."""
+    spec = importlib.util.spec_from_file_location("reproduce_paper", REPO / "scripts" / "reproduce_paper.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.parametrize("name", ["ball_eq_paper", "goalie_eq_paper"])
@@ -77,72 +59,93 @@ def test_paper_configs_are_shipped_linked_and_paper_faithful(name: str) -> None:
     ).read_bytes()
 
 
-def test_t_interval() -> None:
-    assert rp.t_quantile(0.975, 1) == pytest.approx(12.7062, abs=1e-3)
-    assert rp.t_quantile(0.975, 9) == pytest.approx(2.2622, abs=1e-3)
-    assert rp.t_quantile(0.975, 1000) == pytest.approx(1.9623, abs=1e-3)
-    mean, lo, hi, n = rp.mean_ci([1.0, 2.0, 3.0, float("nan")])
-    assert (mean, n) == (2.0, 3)
-    assert hi - mean == pytest.approx(mean - lo) == pytest.approx(4.3027 / math.sqrt(3), abs=1e-3)
+@pytest.mark.parametrize(("sweep", "budgets"), [("paper_ball", {"eq": 400}), ("paper_goalie", {})])
+def test_the_sweeps_list_the_reproductions_cells(sweep: str, budgets: dict[str, int], tmp_path: Path) -> None:
+    proc = run_cli("eqsb3.sweep", ["--config", sweep, "--dry-run", "--log-dir", str(tmp_path)], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    cells = [line.split("\t") for line in proc.stdout.strip().splitlines()]
+    groups = ["qlearning", "eq_paper", "eq", "dqn"]
+    assert sorted(c[0] for c in cells) == sorted(f"{g}/seed{s}" for g in groups for s in range(10))
+    assert {c[3] for c in cells} == {"to run"}
+    from eqsb3.sweep import load_sweep
+
+    plan = load_sweep(sweep)
+    default = 200 if sweep == "paper_ball" else 300
+    for cell in plan.cells:
+        ev = cell.config["callbacks"]["evaluation"]
+        assert (ev["n_episodes"], ev["rules"], len(ev["conditions"])) == (200, ["greedy", "stochastic"], 4)
+        assert cell.config["budget"]["n_episodes"] == budgets.get(cell.label, default)
+        assert max(ev["at_trials"]) == cell.config["budget"]["n_episodes"]
 
 
 def test_goalie_metrics_recover_the_saved_shot_length() -> None:
-    # two saves of 10 and 20 steps, two goals; time limit 200
+    # two saves of 10 and 20 steps, two goals; time limit 200; 6 rewarded steps in 25 per shot
     row = {"success_rate": 0.5, "mean_steps_to_goal": (10 + 20 + 200 + 200) / 4, "mean_reward": 6.0}
     row["mean_episode_length"] = (10 + 20 + 30 + 40) / 4
-    metrics = rp.goalie_metrics(row, 200)
+    metrics = task_metrics(PAPER_TASKS["eqsb3/Goalie-v0"], row, 200)
     assert metrics["save_rate"] == 0.5
     assert metrics["saved_length"] == pytest.approx(15.0)
     assert metrics["between_fraction"] == pytest.approx(6.0 / 25.0)
+    assert set(task_metrics(PAPER_TASKS["eqsb3/BallChase-v0"], row, 200)) == {"steps", "success_rate"}
 
 
-def test_quick_run_writes_every_output(tmp_path: Path) -> None:
-    import subprocess
+def test_a_dirty_checkout_is_refused_unless_forced(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    module = script()
+    monkeypatch.setattr(module, "git_state", lambda where=None: ("abc1234", True))
+    assert module.main(["--out", str(tmp_path / "out"), "--report-only"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "uncommitted changes (at abc1234)" in err and "--force" in err
+    assert not (tmp_path / "out").exists()
+    # forced: it goes on (and here finds no sweep folders to report on)
+    assert module.main(["--out", str(tmp_path / "out"), "--report-only", "--force"]) == 1
 
+
+def test_one_command_runs_both_sweeps_and_writes_the_report(tmp_path: Path) -> None:
     out = tmp_path / "paper"
-    cmd = [sys.executable, str(REPO / "scripts" / "reproduce_paper.py"), *TINY, "--out", str(out)]
-    proc = subprocess.run(cmd, cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=300)
+    cmd = [sys.executable, str(REPO / "scripts" / "reproduce_paper.py"), "--force", "--out", str(out)]
+    cmd += ["--seed", "0", "1", *(a for t in TINY for a in ("--set", t))]
+    proc = subprocess.run(cmd, cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for name in (*CSVS, *PNGS, "README.md", "manifest.json", ".gitignore"):
-        assert (out / name).is_file(), name
+    for name in CSVS:
+        assert (out / f"{name}.csv").is_file(), name
     for name in PNGS:
-        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["failed"] == [] and manifest["seeds"] == [0, 1] and manifest["placements"] == 4
+    assert set(manifest) >= {"command", "commit", "dirty", "versions", "sweeps"} and manifest["forced"]
+    assert [s["task"] for s in manifest["sweeps"]] == ["ball", "goalie"]
+    assert all(s["failed"] == [] and s["seeds"] == [0, 1] for s in manifest["sweeps"])
 
     runs = read_csv(out / "runs.csv")
-    assert {r["status"] for r in runs} == {"completed"}
-    by_task = {task: {r["entry"] for r in runs if r["task"] == task} for task in ("ball", "goalie")}
-    assert {"qlearning", "eq_paper", "dqn"} <= by_task["ball"]
-    assert {"qlearning", "eq_paper", "dqn"} <= by_task["goalie"]
-    entries = read_csv(out / "entries.csv")
-    assert all(e["settings"] for e in entries)
-
+    assert len(runs) == 16 and {r["status"] for r in runs} == {"completed"}
     curves = read_csv(out / "ball_curves.csv")
-    assert {r["rule"] for r in curves} == {"greedy", "stochastic"}
-    assert {int(r["trials"]) for r in curves} == {2, 4}
+    assert {r["group"] for r in curves} == {"qlearning", "eq_paper", "eq", "dqn"}
+    assert {(r["rule"], int(r["trials"])) for r in curves} == {
+        (r, t) for r in ("greedy", "stochastic") for t in (2, 4)
+    }
     for row in curves:
         assert int(row["n_seeds"]) == 2
         assert float(row["steps_ci_low"]) <= float(row["steps"]) <= float(row["steps_ci_high"])
         assert 0 < float(row["steps"]) <= 25
-    goalie = read_csv(out / "goalie_curves.csv")
-    assert {"save_rate", "between_fraction", "saved_length"} <= set(goalie[0])
+    assert {"save_rate", "between_fraction", "saved_length"} <= set(read_csv(out / "goalie_curves.csv")[0])
     basis = read_csv(out / "ball_basis.csv")
-    row0 = next(r for r in basis if r["entry"] == "eq_paper" and r["trials"] == "0")
+    row0 = next(r for r in basis if r["group"] == "eq_paper" and r["trials"] == "0")
     assert float(row0["n_basis"]) == 16 and float(row0["paper"]) == 16
+    conditions = yaml.safe_load((REPO / "configs" / "paper_ball.yaml").read_text())["set"]
+    expected = {"nominal", *conditions["callbacks.evaluation.conditions"]}
     robust = read_csv(out / "robustness.csv")
-    assert {r["condition"] for r in robust if r["task"] == "ball"} == {
-        c.key for c in rp.TASKS["ball"].conditions
-    }
+    assert {r["condition"] for r in robust if r["task"] == "ball"} == expected
     assert {r["rule"] for r in robust} == {"greedy", "stochastic"}
     scripted = read_csv(out / "scripted.csv")
-    assert {r["task"] for r in scripted} == {"ball", "goalie"}
-    readme = (out / "README.md").read_text()
-    for text in ("quick version", "16 / 4.2 / 2.8 / 2.5", "Boltzmann", "greedy", "ball_steps.png"):
-        assert text in readme
+    assert {r["condition"] for r in scripted if r["task"] == "ball"} == expected
+    tables = (out / "tables.md").read_text()
+    for text in ("## Ball task (section 3)", "## Goalie task (section 4)", "Robustness", "paper", "greedy"):
+        assert text in tables
 
-    # a second run reuses every completed run and only redoes the analysis
-    again = subprocess.run(cmd, cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=300)
+    # running it again resumes: every cell is skipped, the report comes out the same
+    again = subprocess.run(cmd, cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-3000:]
-    assert {r["reused"] for r in read_csv(out / "runs.csv")} == {"True"}
+    summary = json.loads((out / "runs" / "paper_ball" / "sweep_summary.json").read_text())
+    assert {c["skipped"] for c in summary["cells"]} == {True}
     assert read_csv(out / "ball_curves.csv") == curves

@@ -16,11 +16,11 @@ from conftest import TINY, scalar_tags
 
 from eqsb3.config import load_config
 from eqsb3.eq import EQ
+from eqsb3.schema import format_override
 from eqsb3.sweep import (
     SweepPlan,
     SweepResult,
     find_completed,
-    format_override,
     main,
     run_sweep,
     sweep_from_dict,

@@ -284,7 +284,7 @@ def test_trial_progress_bar_counts_trials(monkeypatch: pytest.MonkeyPatch) -> No
 
 
 def test_a_ctrl_c_during_a_checkpoint_waits_for_it() -> None:
-    from eqsb3.callbacks import deferred_sigint
+    from eqsb3.io import deferred_sigint
 
     done = []
     with pytest.raises(KeyboardInterrupt), deferred_sigint():

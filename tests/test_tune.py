@@ -1,4 +1,8 @@
-"""``python -m eqsb3.tune``: Ray Tune + Optuna end to end, the local fallback, the objective, validation."""
+"""``python -m eqsb3.tune``: Ray Tune + Optuna end to end, the local fallback, the objective, validation.
+
+Only what runs a search needs Optuna (and Ray); checking a tune config needs neither, so the
+validation tests run everywhere.
+"""
 
 from __future__ import annotations
 
@@ -15,8 +19,7 @@ from eqsb3.config import check_config, load_config
 from eqsb3.evaluation import read_evaluations
 from eqsb3.tune import TunePlan, TuneResult, load_tune, main, objective_of, parse_tune, run_tune
 
-pytest.importorskip("optuna", reason="Optuna is not installed (pip install 'eqsb3[ray]'; CI installs it)")
-
+OPTUNA_MISSING = "Optuna is not installed (pip install 'eqsb3[ray]'; CI installs it)"
 TUNE: dict[str, Any] = {
     "name": "tiny_tune",
     "config": "ball_eq",
@@ -52,6 +55,7 @@ def ray_local() -> Any:
 
 @pytest.fixture(scope="module")
 def local_tune(plan: TunePlan, tmp_path_factory: pytest.TempPathFactory) -> TuneResult:
+    pytest.importorskip("optuna", reason=OPTUNA_MISSING)
     return run_tune(plan, tmp_path_factory.mktemp("local"), backend="local", max_concurrent=2)
 
 
@@ -171,6 +175,33 @@ def test_missing_ray_is_one_line(
     assert (
         capsys.readouterr().err
         == f"eqsb3.tune: error: --backend: expected Ray to be installed for --backend ray: {hint}\n"
+    )
+
+
+def test_missing_optuna_is_one_line_after_the_config_is_checked(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "optuna", None)  # as if Optuna were not installed
+    args = ["--backend", "local", "--log-dir", str(tmp_path / "runs")]
+    assert main(["--config", write_tune(tmp_path, n_trials=0), *args]) == 2
+    assert capsys.readouterr().err.startswith("eqsb3.tune: error: n_trials: ")  # the config first
+    assert main(["--config", write_tune(tmp_path), *args]) == 2
+    hint = 'pip install "eqsb3[ray]"'
+    assert (
+        capsys.readouterr().err
+        == f"eqsb3.tune: error: --backend: expected Optuna to be installed for tuning: {hint}\n"
+    )
+    assert not (tmp_path / "runs").exists()
+
+
+def test_the_objectives_rule_is_a_key_greedy_by_default() -> None:
+    data = {k: v for k, v in TUNE.items() if k != "objective"} | {"objective": {"after_trials": 4}}
+    assert parse_tune(data).trial_data["rule"] == "greedy"
+    assert parse_tune(TUNE).trial_data["rule"] == "stochastic"
+    # ball_eq is the greedy-safe config (its Boltzmann rule is not what it is for): tuned by greedy
+    shipped = load_tune("tune_eq_ball")
+    assert (
+        Path(shipped.trial_data["config_path"]).stem == "ball_eq" and shipped.trial_data["rule"] == "greedy"
     )
 
 

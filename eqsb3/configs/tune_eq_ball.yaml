@@ -1,7 +1,7 @@
 # Tune EQ's unification constants on the ball task with Ray Tune + Optuna's TPE sampler
 # (python -m eqsb3.tune). The objective is the paper's metric: mean steps to the ball after
-# 50 trials by the Boltzmann rule (eq. 27), over the evaluation's 100 fixed placements,
-# averaged over 3 training seeds; lower is better. The best trial's full training config is
+# 50 trials by the greedy rule (the rule ball_eq, the greedy-safe config, is meant to act by),
+# over the evaluation's 100 fixed placements, averaged over 3 training seeds; lower is better. The best trial's full training config is
 # written to <log-dir>/tune_eq_ball/best.yaml, ready for python -m eqsb3.train --config.
 name: tune_eq_ball
 config: ball_eq                 # the training config to tune (a shipped name or a path)
@@ -13,7 +13,7 @@ set:                            # overrides of every trial run (dotted keys, as 
   callbacks.unification.log_figure: false
 objective:
   after_trials: 50              # mean steps to the ball after this many trials
-  rule: stochastic              # the paper's Boltzmann rule (greedy: the argmax)
+  rule: greedy                  # ball_eq's rule: the argmax (stochastic: the Boltzmann rule, eq. 27)
 space:                          # EQ's constants (paper: a, b, beta, th, T), dotted key -> distribution
   callbacks.unification.a: {type: float, low: 0.1, high: 10.0, log: true}          # K-L weight (eq. 16)
   callbacks.unification.b: {type: float, low: 0.05, high: 5.0, log: true}          # Mahalanobis weight (eq. 16)

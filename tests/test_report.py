@@ -1,4 +1,4 @@
-"""``python -m eqsb3.plot``: curves and the final-metrics table from what the trainer records."""
+"""``python -m eqsb3.report``: statistics, curves and the final-metrics table from what the trainer records."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from eqsb3.evaluation import CSV_FIELDS
-from eqsb3.plot import eval_curve, find_runs, main, mean_ci, plot_sweep, t975, training_curve
+from eqsb3.report import eval_curve, find_runs, main, mean_ci, report_sweep, t975, training_curve
 
 # Steps to the goal per group, seed and evaluation point (after 10 and 20 trials).
 CURVES = {
@@ -58,7 +58,11 @@ def log_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_t_quantiles_and_the_confidence_interval() -> None:
     assert t975(1) == pytest.approx(12.706) and t975(10) == pytest.approx(2.228)
-    assert t975(60) == pytest.approx(2.000, abs=0.002) and t975(1000) == pytest.approx(1.962, abs=0.002)
+    # beyond the table: the Cornish-Fisher expansion against a printed t table (3 decimals)
+    for df, printed in ((31, 2.040), (40, 2.021), (60, 2.000), (120, 1.980), (1000, 1.962)):
+        assert t975(df) == pytest.approx(printed, abs=6e-4), df
+    with pytest.raises(ValueError):
+        t975(0)
     mean, half, n = mean_ci([50.0, 60.0, 40.0])
     assert (mean, n) == (50.0, 3) and half == pytest.approx(4.303 * 10.0 / math.sqrt(3))
     assert mean_ci([7.0])[0] == 7.0 and math.isnan(mean_ci([7.0])[1])
@@ -79,7 +83,7 @@ def test_curves_average_over_seeds(log_dir: Path) -> None:
 
 
 def test_plot_writes_a_png_and_the_tables(log_dir: Path, tmp_path: Path) -> None:
-    outputs = plot_sweep(log_dir, tmp_path)
+    outputs = report_sweep(log_dir, tmp_path)
     assert outputs.png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = outputs.markdown.read_text()
     half = mean_ci([20.0, 24.0, 22.0])[1]
@@ -106,7 +110,7 @@ def test_a_sweep_summary_decides_the_runs_and_lists_failures(log_dir: Path, tmp_
     )
     (log_dir / "sweep_summary.json").write_text(json.dumps({"cells": cells}))
     try:
-        outputs = plot_sweep(log_dir, tmp_path)
+        outputs = report_sweep(log_dir, tmp_path)
     finally:
         (log_dir / "sweep_summary.json").unlink()
     assert [row["group"] for row in outputs.table] == ["fast", "slow"]
@@ -115,9 +119,9 @@ def test_a_sweep_summary_decides_the_runs_and_lists_failures(log_dir: Path, tmp_
 
 
 def test_cli(log_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["--sweep", str(log_dir), "--out", str(tmp_path), "--rule", "stochastic"]) == 0
+    assert main([str(log_dir), "--out", str(tmp_path), "--rule", "stochastic"]) == 0
     out = capsys.readouterr().out
     assert "| fast | eq | 3 |" in out and str(tmp_path / "learning_curves.png") in out
-    assert main(["--sweep", str(tmp_path / "nothing")]) == 2
-    assert "eqsb3.plot: error: --sweep: expected a folder" in capsys.readouterr().err
-    assert main(["--sweep", str(tmp_path)]) == 2  # a folder without runs
+    assert main([str(tmp_path / "nothing")]) == 2
+    assert "eqsb3.report: error: FOLDER: expected a folder" in capsys.readouterr().err
+    assert main([str(tmp_path)]) == 2  # a folder without runs

@@ -1,0 +1,1 @@
+../eqsb3/configs/paper_ball.yaml

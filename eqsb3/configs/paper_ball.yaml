@@ -1,0 +1,32 @@
+# The paper's ball experiment (section 3), reproduced with python -m eqsb3.sweep and reported by
+# python -m eqsb3.report --paper (scripts/reproduce_paper.py runs both): tabular Q-learning,
+# EQ as the paper has it, EQ with the shipped settings (ball_eq) and SB3's DQN, 10 seeds each,
+# the mean steps to get the ball after 10 ... 200 trials over 200 fixed random placements by
+# both action rules, and the final models in five robustness conditions.
+name: paper_ball
+configs:                        # label: the group's folder and its name in the report
+  - {config: ball_qlearning, label: qlearning}   # EQ with a 4 x 4 rectangular basis: Q-learning
+  - {config: ball_eq_paper, label: eq_paper}     # the paper's readings
+  - config: ball_eq                              # the shipped main job, run out to its own budget
+    label: eq
+    set:
+      budget.n_episodes: 400
+      callbacks.evaluation.at_trials: [10, 20, 30, 40, 50, 100, 150, 200, 300, 400]
+  - {config: ball_dqn, label: dqn}
+seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+set:                            # every cell: the paper's protocol
+  budget.n_episodes: 200
+  budget.n_timesteps: null
+  callbacks.evaluation.enabled: true
+  callbacks.evaluation.at_trials: [10, 20, 30, 40, 50, 100, 150, 200]
+  callbacks.evaluation.every_steps: null
+  callbacks.evaluation.n_episodes: 200     # random placements per point and rule (the paper: 1000)
+  callbacks.evaluation.rules: [greedy, stochastic]
+  callbacks.evaluation.conditions:         # robustness: the final model in other envs
+    noise_0.05: {sensor_noise: 0.05}
+    noise_0.1: {sensor_noise: 0.1}
+    fov_120: {fov_deg: 120.0}              # trained at 90 degrees
+    speed_0.15: {linear_speed: 0.15}       # trained at 0.1
+  callbacks.checkpoint.save_freq: 1000000  # the final model.zip is enough
+  logging.log_interval: 1                  # eq/n_basis after every trial (progress.csv)
+plot: true

@@ -1,0 +1,28 @@
+# The paper's goalie experiment (section 4), reproduced with python -m eqsb3.sweep and reported
+# by python -m eqsb3.report --paper (scripts/reproduce_paper.py runs both): tabular Q-learning,
+# EQ as the paper has it, EQ with the shipped settings (goalie_eq) and SB3's DQN, 10 seeds
+# each, the save rate after 10 ... 300 shots over 200 fixed random shots by both action rules,
+# the final allocations, and the final models in four robustness conditions.
+name: paper_goalie
+configs:                        # label: the group's folder and its name in the report
+  - {config: goalie_qlearning, label: qlearning}   # 8 rectangular cells: Q-learning
+  - {config: goalie_eq_paper, label: eq_paper}     # the paper's readings
+  - {config: goalie_eq, label: eq}                 # the shipped settings
+  - {config: goalie_dqn, label: dqn}
+seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+set:                            # every cell: the paper's protocol
+  budget.n_episodes: 300
+  budget.n_timesteps: null
+  callbacks.evaluation.enabled: true
+  callbacks.evaluation.at_trials: [10, 20, 30, 40, 50, 100, 150, 200, 300]
+  callbacks.evaluation.every_steps: null
+  callbacks.evaluation.n_episodes: 200     # random shots per point and rule
+  callbacks.evaluation.rules: [greedy, stochastic]
+  callbacks.evaluation.conditions:         # robustness: the final model in other envs
+    noise_5: {sensor_noise: 5.0}
+    noise_10: {sensor_noise: 10.0}
+    slow_goalie: {slow_speed: 0.01, fast_speed: 0.03}         # trained at 0.015 / 0.04
+    fast_shots: {shot_speed_range: [0.07, 0.15]}              # trained at 0.05-0.12
+  callbacks.checkpoint.save_freq: 1000000  # the final model.zip is enough
+  logging.log_interval: 1                  # eq/n_basis after every trial (progress.csv)
+plot: true

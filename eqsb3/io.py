@@ -1,0 +1,110 @@
+"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer, Ctrl-C deferral.
+
+Readers (TensorBoard, a sweep's resume, a report) may look at a file while it is written;
+every writer here goes through a temporary file renamed over the destination, so that a
+reader sees the old file or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import signal
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write text through a temporary file renamed over ``path`` (readers never see half a file).
+
+    :param path: destination
+    :param text: the content
+    """
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
+    """Write JSON through a temporary file renamed over ``path``.
+
+    :param path: destination
+    :param data: JSON-serializable mapping
+    """
+    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
+
+
+def csv_value(value: Any) -> Any:
+    """A cell of a CSV: ``None`` and NaN are empty, paths are strings, other values as they are.
+
+    :param value: the value
+    :return: what the CSV writer gets
+    """
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return str(value) if isinstance(value, Path) else value
+
+
+def csv_text(rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> str:
+    """Rows as CSV text.
+
+    :param rows: mappings
+    :param fields: column order (default: every key in the order first seen); missing keys are empty
+    :return: the text, header first
+    """
+    if fields is None:
+        fields = list(dict.fromkeys(k for row in rows for k in row))
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows({k: csv_value(row.get(k)) for k in fields} for row in rows)
+    return buffer.getvalue()
+
+
+def write_csv(
+    path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None, append: bool = False
+) -> None:
+    """The one CSV writer: a whole table written atomically, or rows appended to a growing log.
+
+    :param path: the file
+    :param rows: mappings
+    :param fields: column order (default: every key in the order first seen)
+    :param append: add the rows to the file (its header only when the file is new or empty)
+    """
+    text = csv_text(rows, fields)
+    if not append:
+        write_text_atomic(path, text)
+        return
+    new = not path.exists() or path.stat().st_size == 0
+    with open(path, "a", encoding="utf-8") as fh:
+        fh.write(text if new else text.split("\n", 1)[1])
+        fh.flush()
+
+
+@contextmanager
+def deferred_sigint() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) until the block is done, then deliver it to the handler that
+    was in place (by default Python's, which raises ``KeyboardInterrupt``).
+
+    Outside the main thread (where signal handlers cannot be set) it does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if received:
+            signal.raise_signal(signal.SIGINT)

@@ -1,0 +1,1170 @@
+"""``python -m eqsb3.report FOLDER``: curves with 95% bands, tables and CSVs from run and sweep folders.
+
+::
+
+    python -m eqsb3.report runs/compare_ball          # a sweep folder (eqsb3.sweep calls this at its end)
+    python -m eqsb3.report runs                       # any log dir of trainer runs (or a tune folder)
+    python -m eqsb3.report runs/compare_ball --out results --rule stochastic
+    python -m eqsb3.report --paper runs/paper_ball runs/paper_goalie --out results/paper
+
+Everything is read from what the trainer records in each run folder: ``evaluations.csv``
+(the paper's protocol, :mod:`eqsb3.evaluation`), the TensorBoard event files (SB3's
+``rollout/ep_len_mean``, read with tensorboard's ``EventAccumulator``), ``status.json`` (the
+final evaluation), ``progress.csv`` (``eq/n_basis`` after every trial), ``robustness.csv``
+(``callbacks.evaluation.conditions``) and ``model.zip`` (the final basis allocation).
+
+*A sweep or log dir* gets ``learning_curves.png`` (mean steps to the goal against trials, one
+panel per action rule, one curve per cell group with a 95% band, plus TensorBoard's training
+curve), ``final_metrics.md`` and ``final_metrics.csv``. Its runs are those of
+``sweep_summary.json`` when the folder has one (completed cells; the others are listed under
+the table), else every completed run found as ``<folder>/<group>/<run>/`` or ``<folder>/<run>/``.
+
+*The paper's reproduction* (``--paper``, the sweep folders of ``paper_ball`` and
+``paper_goalie``) gets per task the curves of every metric with the scripted policy as the
+reference (measured here by the same protocol, placements and conditions), the basis
+functions over trials beside the paper's, the final allocations, the robustness table, and
+``tables.md`` (tables only: the prose is the hand-written ``README.md`` beside it), with a
+``manifest.json`` that records the commit and whether the checkout was clean.
+
+Intervals are Student-t 95% intervals of the mean over seeds (:func:`mean_ci`). The quantile
+comes from a table (df 1-30, as printed in statistics tables) and the Cornish-Fisher expansion
+beyond (within 1e-4), rather than from SciPy, 40 MB for one number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import eqsb3_envs.ball
+import eqsb3_envs.goalie
+from eqsb3.evaluation import FunctionPolicy, evaluate_conditions, read_evaluations
+from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
+from eqsb3.policies import DEFAULT_CELLS_PER_AXIS
+from eqsb3_envs import scripted
+
+PROG = "eqsb3.report"
+# Student's t quantile t_{0.975, df} for df = 1..30.
+T975 = (
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+    2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+)  # fmt: skip
+Z975 = 1.959963984540054
+RULES = ("greedy", "stochastic")
+RULE_TITLES = {"greedy": "greedy rule (argmax)", "stochastic": "stochastic rule (EQ: Boltzmann, eq. 27)"}
+TRAINING_TAG = "rollout/ep_len_mean"
+RULE_COLUMNS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "ci95", "success_rate"))
+TABLE_FIELDS = ("group", "algo", "env", "runs", "failed", "trials", *RULE_COLUMNS, "n_basis", "wall_time_s")
+
+
+@dataclass
+class RunInfo:
+    """A completed run: its cell group (the folder above it), its folder and its ``status.json``."""
+
+    group: str
+    run_dir: Path
+    status: dict[str, Any]
+
+    def evaluations(self) -> list[dict[str, Any]]:
+        """Its ``evaluations.csv`` rows, the last one per (trials, rule), in order (``[]`` without it)."""
+        path = self.run_dir / "evaluations.csv"
+        rows = read_evaluations(path) if path.is_file() else []
+        last = {(r["trials"], r["rule"]): r for r in rows if r["trials"] is not None}
+        return [last[k] for k in sorted(last)]
+
+
+@dataclass
+class ReportOutputs:
+    """What :func:`report_sweep` wrote: the curves, the final-metrics table (markdown and CSV),
+    its rows, and the cells that did not complete (``cell``, ``group``, ``status``, ``error``)."""
+
+    png: Path
+    markdown: Path
+    csv: Path
+    table: list[dict[str, Any]] = field(default_factory=list)
+    failures: list[dict[str, Any]] = field(default_factory=list)
+
+
+# ----------------------------------------------------------------------------- statistics
+def t975(df: int) -> float:
+    """The 97.5% quantile of Student's t with ``df`` degrees of freedom (two-sided 95%).
+
+    :param df: degrees of freedom, at least 1
+    :return: the table's value up to 30; beyond, the Cornish-Fisher expansion (third order)
+    """
+    if df < 1:
+        raise ValueError(f"df must be at least 1, got {df}")
+    if df <= len(T975):
+        return T975[df - 1]
+    z = Z975
+    g1, g2 = (z**3 + z) / 4, (5 * z**5 + 16 * z**3 + 3 * z) / 96
+    g3 = (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / 384
+    return z + g1 / df + g2 / df**2 + g3 / df**3
+
+
+def mean_ci(values: Iterable[float | None]) -> tuple[float, float, int]:
+    """Mean and half-width of its 95% confidence interval (Student's t over the values).
+
+    :param values: one value per seed (``None`` and NaN are left out)
+    :return: ``(mean, half-width, n)``; the half-width is NaN for fewer than two values
+    """
+    x = np.asarray([v for v in values if v is not None and not math.isnan(v)], dtype=np.float64)
+    if len(x) < 2:
+        return (float(x[0]) if len(x) else math.nan), math.nan, len(x)
+    return float(x.mean()), float(t975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))), len(x)
+
+
+def stats_row(name: str, values: Iterable[float | None]) -> dict[str, float]:
+    """``{name, name_ci_low, name_ci_high}`` of :func:`mean_ci` (one value: the value itself).
+
+    :param name: the column prefix
+    :param values: one value per seed
+    :return: the three columns
+    """
+    mean, half, n = mean_ci(values)
+    half = 0.0 if n == 1 else half
+    return {name: mean, f"{name}_ci_low": mean - half, f"{name}_ci_high": mean + half}
+
+
+# ----------------------------------------------------------------------------- reading
+def read_json(path: Path) -> dict[str, Any] | None:
+    """A JSON file, or ``None`` when it is missing or broken.
+
+    :param path: the file
+    :return: the data
+    """
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def find_runs(folder: str | Path) -> tuple[list[RunInfo], list[dict[str, Any]]]:
+    """The completed runs of a sweep folder (or any log dir), and the cells that did not complete.
+
+    :param folder: a sweep folder (with ``sweep_summary.json``), a log dir, or a group folder
+    :return: ``(runs, failures)``; runs in the summary's order, else sorted by group and folder
+    """
+    root = Path(folder)
+    summary = read_json(root / "sweep_summary.json")
+    if summary is None:
+        paths = sorted([*root.glob("*/*/status.json"), *root.glob("*/status.json")])
+        runs = [RunInfo(p.parent.parent.name, p.parent, s) for p in paths if (s := read_json(p))]
+        return [r for r in runs if r.status.get("status") == "completed"], []
+    runs, failures = [], []
+    for cell in summary.get("cells", []):
+        run_dir = root / cell["run_dir"] if cell.get("run_dir") else root / "-"
+        status = read_json(run_dir / "status.json") or {}
+        if cell.get("status") == status.get("status") == "completed":
+            runs.append(RunInfo(cell["group"], run_dir, status))
+        else:
+            failures.append({k: cell.get(k) for k in ("cell", "group", "status", "error")})
+    return runs, failures
+
+
+def by_group(runs: Sequence[RunInfo]) -> dict[str, list[RunInfo]]:
+    """Runs by group, in the order the groups first appear.
+
+    :param runs: the runs
+    :return: group -> its runs
+    """
+    out: dict[str, list[RunInfo]] = {}
+    for run in runs:
+        out.setdefault(run.group, []).append(run)
+    return out
+
+
+def eval_curve(runs: Sequence[RunInfo], rule: str) -> list[tuple[int, float, float, int]]:
+    """Mean steps to the goal against trials over a group's runs (their ``evaluations.csv``).
+
+    :param runs: the runs of one group
+    :param rule: ``greedy`` or ``stochastic``
+    :return: ``(trials, mean, 95% half-width, n runs)`` per evaluation point, in order
+    """
+    by_trials: dict[int, list[float]] = {}
+    for row in (r for run in runs for r in run.evaluations() if r["rule"] == rule):
+        by_trials.setdefault(row["trials"], []).append(row["mean_steps_to_goal"])
+    return [(t, *mean_ci(v)) for t, v in sorted(by_trials.items())]
+
+
+def read_scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
+    """One TensorBoard scalar of a run folder, read with tensorboard's ``EventAccumulator``.
+
+    :param run_dir: the run folder (its event files)
+    :param tag: e.g. ``rollout/ep_len_mean``
+    :return: ``(steps, values)``, empty when the tag is missing
+    """
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    kinds = ("images", "histograms", "tensors", "audio", "compressedHistograms")
+    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0, **dict.fromkeys(kinds, 1)})
+    acc.Reload()
+    events = acc.Scalars(tag) if tag in acc.Tags().get("scalars", []) else []
+    return np.array([e.step for e in events], dtype=np.float64), np.array([e.value for e in events])
+
+
+def training_curve(
+    runs: Sequence[RunInfo], tag: str = TRAINING_TAG, n_points: int = 100
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """A TensorBoard scalar against env steps, averaged over a group's runs (each interpolated
+    onto a common grid over the steps all runs cover).
+
+    :param runs: the runs of one group
+    :param tag: the scalar
+    :param n_points: grid points
+    :return: ``(steps, mean, 95% half-width, n runs)``; empty arrays without data
+    """
+    series = [s for s in (read_scalars(run.run_dir, tag) for run in runs) if len(s[0])]
+    if not series:
+        return np.zeros(0), np.zeros(0), np.zeros(0), 0
+    lo, hi = max(x[0] for x, _ in series), min(x[-1] for x, _ in series)
+    grid = np.linspace(lo, hi, n_points) if hi > lo else np.array([lo])
+    values = np.stack([np.interp(grid, x, y) for x, y in series])
+    stats = np.array([mean_ci(values[:, j])[:2] for j in range(len(grid))])
+    return grid, stats[:, 0], stats[:, 1], len(series)
+
+
+# ----------------------------------------------------------------------------- sweep tables
+def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+    """One row per group: the final evaluation (``status.json``) averaged over its runs.
+
+    :param runs: the completed runs
+    :param failures: the cells that did not complete (counted per group)
+    :return: rows with the keys of :data:`TABLE_FIELDS`
+    """
+    groups, failed = by_group(runs), [str(f.get("group")) for f in failures]
+    rows = []
+    for group in dict.fromkeys([*groups, *failed]):
+        statuses = [r.status for r in groups.get(group, [])]
+
+        def mean(get: Callable[[dict[str, Any]], Any], statuses: list[dict[str, Any]] = statuses) -> float:
+            return mean_ci(None if get(s) is None else float(get(s)) for s in statuses)[0]
+
+        row: dict[str, Any] = {"group": group, "runs": len(statuses), "failed": failed.count(group)}
+        for key in ("algo", "env"):
+            row[key] = ", ".join(sorted({str(s.get(key)) for s in statuses}))
+        for key in ("trials", "n_basis", "wall_time_s"):
+            row[key] = mean(lambda s, key=key: s.get(key))
+        for rule in RULES:
+            finals = [(s.get("final_evaluation") or {}).get(rule) or {} for s in statuses]
+            row[f"{rule}_mean_steps_to_goal"], row[f"{rule}_ci95"], _ = mean_ci(
+                f.get("mean_steps_to_goal") for f in finals
+            )
+            row[f"{rule}_success_rate"] = mean_ci(f.get("success_rate") for f in finals)[0]
+        rows.append(row)
+    return rows
+
+
+def fmt(value: float | None, digits: int = 1, half: float = math.nan, scale: float = 1.0) -> str:
+    """A number for a table: ``–`` for none or NaN, ``m ± h`` with an interval.
+
+    :param value: the value
+    :param digits: decimals
+    :param half: the interval's half-width (NaN: none)
+    :param scale: multiply first (100 for percentages)
+    :return: the text
+    """
+    if value is None or math.isnan(value):
+        return "–"
+    text = f"{value * scale:.{digits}f}"
+    return text if math.isnan(half) else f"{text} ± {half * scale:.{digits}f}"
+
+
+def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, Any]] = ()) -> str:
+    """The final-metrics table as markdown (± is the 95% confidence interval over seeds).
+
+    :param rows: from :func:`final_table`
+    :param failures: cells that did not complete, listed below the table
+    :return: markdown text
+    """
+    header = "| group | algo | runs | trials | steps to goal, greedy | success | steps to goal, stochastic "
+    lines = [header + "| success | basis functions | wall time (s) |", "|" + " --- |" * 3 + " ---: |" * 7]
+    for r in rows:
+        cells = [r["group"], r["algo"], f"{r['runs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")]
+        cells.append(fmt(r["trials"], 0))
+        for rule in RULES:
+            rate = r[f"{rule}_success_rate"]
+            cells += [
+                fmt(r[f"{rule}_mean_steps_to_goal"], 1, r[f"{rule}_ci95"]),
+                fmt(rate, 0, scale=100) + "%" * (rate == rate),
+            ]
+        lines.append("| " + " | ".join([*cells, fmt(r["n_basis"]), fmt(r["wall_time_s"])]) + " |")
+    lines += [
+        "",
+        "Mean steps to the goal at each run's final evaluation (a failed episode counts as the time "
+        "limit), mean over the runs; ± is the 95% confidence interval of that mean (Student's t).",
+    ]
+    if failures:
+        lines += ["", "Cells that did not complete:", ""]
+        lines += [
+            f"- `{f['cell']}`: {f['status']}" + (f": {f['error']}" if f.get("error") else "")
+            for f in failures
+        ]
+    return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------- figures
+@dataclass
+class Series:
+    """One curve of a panel: its legend text, abscissae, mean and 95% half-width per point
+    (NaN: no band), colour (``None``: the next one) and marker."""
+
+    label: str
+    x: np.ndarray
+    mean: np.ndarray
+    half: np.ndarray
+    color: Any = None
+    marker: str | None = "o"
+
+
+@dataclass
+class Panel:
+    """One axes of a figure: title, axis labels, curves, horizontal reference lines ``(y,
+    label, style)``, and y limits to which the bands are clipped (``None``: 0 to the largest mean)."""
+
+    title: str
+    xlabel: str
+    ylabel: str
+    series: list[Series]
+    refs: list[tuple[float, str, str]] = field(default_factory=list)
+    ylim: tuple[float, float] | None = None
+
+
+def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | None = None) -> Path:
+    """Draw panels of mean curves with 95% bands into one PNG, with one legend below.
+
+    :param panels: the panels, row by row
+    :param path: the PNG
+    :param title: the figure's title
+    :param ncols: panels per row (default: all in one row)
+    :return: ``path``
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ncols = ncols or max(1, len(panels))
+    nrows = math.ceil(len(panels) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5.6 * ncols, 3.9 * nrows + 0.9), squeeze=False)
+    legend: dict[str, Any] = {}
+    for ax, panel in zip(axes.flat, panels, strict=False):
+        means = [float(np.nanmax(s.mean)) for s in panel.series if len(s.x) and not np.isnan(s.mean).all()]
+        bottom, top = panel.ylim or (0.0, max(means, default=1.0))
+        for s in panel.series:
+            (line,) = ax.plot(s.x, s.mean, marker=s.marker, ms=3.5, lw=1.6, color=s.color, label=s.label)
+            low, high, band = (
+                np.clip(s.mean - s.half, bottom, top),
+                np.clip(s.mean + s.half, bottom, top),
+                ~np.isnan(s.half),
+            )
+            ax.fill_between(s.x[band], low[band], high[band], color=line.get_color(), alpha=0.18, lw=0)
+        for y, label, style in panel.refs:
+            ax.axhline(y, color="black" if style == "--" else "gray", ls=style, lw=1.1, label=label)
+        ax.set_title(panel.title, fontsize=10)
+        ax.set(xlabel=panel.xlabel, ylabel=panel.ylabel, ylim=panel.ylim or (0, None))
+        ax.grid(alpha=0.3)
+        legend.update(zip(*reversed(ax.get_legend_handles_labels()), strict=True))
+    for ax in axes.flat[len(panels) :]:
+        ax.set_visible(False)
+    per_row = max(1, min(4, len(legend), 2 * ncols))
+    fig.legend(list(legend.values()), list(legend), loc="lower center", ncol=per_row, fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, min(0.4, 0.045 * math.ceil(len(legend) / per_row) / nrows + 0.02), 1, 0.97))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_curves(
+    runs: Sequence[RunInfo], path: Path, rules: Sequence[str] | None = None, title: str = ""
+) -> Path:
+    """The learning curves of every group: one panel per rule, plus TensorBoard's training curve.
+
+    :param runs: the completed runs
+    :param path: the PNG to write
+    :param rules: the rules to draw (default: those found in ``evaluations.csv``)
+    :param title: the figure's title
+    :return: ``path``
+    """
+    groups = by_group(runs)
+    found = list(dict.fromkeys(r["rule"] for run in runs for r in run.evaluations()))
+    panels = []
+    for rule in rules or [r for r in RULES if r in found] + [r for r in found if r not in RULES]:
+        series = []
+        for group, members in groups.items():
+            c = np.array([p[:3] for p in eval_curve(members, rule)], dtype=np.float64).reshape(-1, 3)
+            n = max((p[3] for p in eval_curve(members, rule)), default=0)
+            series.append(Series(f"{group} (n={n})", c[:, 0], c[:, 1], c[:, 2]))
+        panels.append(
+            Panel(RULE_TITLES.get(rule, rule), "trials (training episodes)", "mean steps to the goal", series)
+        )
+    training = [(g, *training_curve(m)) for g, m in groups.items()]
+    series = [Series(f"{g} (n={n})", x, m, h, marker=None) for g, x, m, h, n in training if len(x)]
+    if series:
+        tag = f"training episodes ({TRAINING_TAG}, TensorBoard)"
+        panels.append(Panel(tag, "env steps", "mean episode length (last 100)", series))
+    return plot_panels(panels, path, f"{title + ': ' if title else ''}mean over seeds, 95% confidence bands")
+
+
+def report_sweep(
+    folder: str | Path, out_dir: str | Path | None = None, rules: Sequence[str] | None = None
+) -> ReportOutputs:
+    """Learning curves and the final-metrics table of a sweep folder (or any log dir).
+
+    :param folder: the sweep folder
+    :param out_dir: where to write (default: ``folder``)
+    :param rules: the rules to draw (default: all found)
+    :return: the paths written and the table
+    :raises FileNotFoundError: when the folder has no completed run
+    """
+    root = Path(folder)
+    runs, failures = find_runs(root)
+    if not runs:
+        raise FileNotFoundError(f"no completed run folder under {root}")
+    out = Path(out_dir) if out_dir is not None else root
+    out.mkdir(parents=True, exist_ok=True)
+    png = plot_curves(runs, out / "learning_curves.png", rules=rules, title=root.resolve().name)
+    rows = final_table(runs, failures)
+    md = out / "final_metrics.md"
+    write_text_atomic(md, f"# {root.resolve().name}: final metrics\n\n" + markdown_table(rows, failures))
+    write_csv(out / "final_metrics.csv", rows, TABLE_FIELDS)
+    return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures))
+
+
+def emit(lines: list[str], output: Path | None) -> None:
+    """Print a markdown report (a benchmark's) and, when ``output`` is given, write it there.
+
+    :param lines: the markdown lines
+    :param output: a file path (parents created), or ``None`` to only print
+    """
+    print("\n".join(lines))
+    if output is not None:
+        output.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(output, "\n".join(lines) + "\n")
+
+
+# ----------------------------------------------------------------------------- the paper
+@dataclass(frozen=True)
+class PaperTask:
+    """What the paper's report knows of a task (by env id in :data:`PAPER_TASKS`).
+
+    :param name: ``ball`` or ``goalie`` (the files' prefix)
+    :param title: a heading
+    :param scripted: the hand-written reference policy (:mod:`eqsb3_envs.scripted`)
+    :param action_names: names of the actions
+    :param axis_labels: names of the observation axes
+    :param metrics: ``(metric, label, scale)`` of the curves; the first is the headline
+    :param basis_points: trial counts of the basis-function table
+    :param paper_basis: the paper's basis counts (its Fig. 2), trials -> count
+    """
+
+    name: str
+    title: str
+    scripted: Callable[[np.ndarray], int]
+    action_names: tuple[str, ...]
+    axis_labels: tuple[str, ...]
+    metrics: tuple[tuple[str, str, float], ...]
+    basis_points: tuple[int, ...]
+    paper_basis: dict[int, float]
+
+
+BALL_METRICS = (("steps", "mean steps to get the ball", 1.0), ("success_rate", "success rate (%)", 100.0))
+GOALIE_METRICS = (
+    ("save_rate", "save rate (%)", 100.0),
+    ("between_fraction", "time between ball and goal (% of steps)", 100.0),
+    ("saved_length", "length of saved shots (steps)", 1.0),
+)
+PAPER_TASKS: dict[str, PaperTask] = {
+    "eqsb3/BallChase-v0": PaperTask(
+        "ball",
+        "Ball task (section 3)",
+        scripted.ball_scripted_policy,
+        eqsb3_envs.ball.ACTION_NAMES,
+        ("ball's image position obs[0]", "distance cue obs[1]"),
+        BALL_METRICS,
+        (0, 50, 100, 200),
+        {0: 16.0, 50: 4.2, 100: 2.8, 200: 2.5},
+    ),
+    "eqsb3/Goalie-v0": PaperTask(
+        "goalie",
+        "Goalie task (section 4)",
+        scripted.goalie_scripted_policy,
+        eqsb3_envs.goalie.ACTION_NAMES,
+        ("ball-goal angle x (degrees)",),
+        GOALIE_METRICS,
+        (0, 50, 100, 200, 300),
+        {},
+    ),
+}
+#: The paper's final goalie allocation (section 4.2), by angle.
+PAPER_GOALIE_PATTERN = ("left fast", "left slow", "right slow", "right fast")
+#: Display names and colours of the paper sweeps' entry labels.
+LABELS = {"qlearning": "Q-learning", "eq_paper": "EQ (paper)", "eq": "EQ (shipped config)", "dqn": "DQN"}
+COLORS = {"qlearning": "tab:orange", "eq_paper": "tab:blue", "eq": "tab:green", "dqn": "tab:purple"}
+
+
+def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, float]:
+    """The metrics of one evaluation row.
+
+    Ball: ``steps`` (a miss counts as the time limit) and ``success_rate``. Goalie:
+    ``save_rate`` (a success is a save: every default shot is on target), ``between_fraction``
+    (rewarded steps per step: the time between ball and goal, eq. 32) and ``saved_length``,
+    recovered exactly from ``mean_steps_to_goal = s * saved_length + (1 - s) * limit``.
+
+    :param task: the task
+    :param row: an evaluation row (numbers parsed or as strings)
+    :param limit: the env's time limit
+    :return: metric -> value
+    """
+    s, steps = float(row["success_rate"]), float(row["mean_steps_to_goal"])
+    if task.name != "goalie":
+        return {"steps": steps, "success_rate": s}
+    saved = (steps - (1.0 - s) * limit) / s if s > 0 else math.nan
+    between = float(row["mean_reward"]) / float(row["mean_episode_length"])
+    return {
+        "steps": steps,
+        "success_rate": s,
+        "save_rate": s,
+        "between_fraction": between,
+        "saved_length": saved,
+    }
+
+
+def metric_range(metric: str, limit: float) -> tuple[float, float]:
+    """A metric's range, to which the intervals of tables and plots are clipped (the CSVs keep them).
+
+    :param metric: its name
+    :param limit: the time limit
+    :return: ``(low, high)``
+    """
+    return (0.0, 1.0) if metric in ("success_rate", "save_rate", "between_fraction") else (0.0, float(limit))
+
+
+def fmt_ci(row: dict[str, Any] | None, metric: str, limit: float, scale: float = 1.0) -> str:
+    """``mean [low, high]`` of a row of :func:`stats_row` columns, clipped to the metric's range.
+
+    :param row: the row (``None``: ``-``)
+    :param metric: the metric
+    :param limit: the time limit
+    :param scale: multiply first
+    :return: the text
+    """
+    if row is None or math.isnan(row.get(metric, math.nan)):
+        return "-"
+    low, high = metric_range(metric, limit)
+    lo, hi = max(row[f"{metric}_ci_low"], low) * scale, min(row[f"{metric}_ci_high"], high) * scale
+    return f"{row[metric] * scale:.1f}" + ("" if math.isclose(lo, hi) else f" [{lo:.1f}, {hi:.1f}]")
+
+
+def read_basis(run_dir: Path) -> dict[int, int]:
+    """``eq/n_basis`` after each trial, from ``progress.csv`` (SB3's CSV logger writes a row per
+    episode with ``log_interval: 1``, with ``time/episodes``).
+
+    :param run_dir: the run folder
+    :return: trials -> basis functions (empty for runs without EQ)
+    """
+    path, out = run_dir / "progress.csv", {}
+    if path.is_file():
+        with open(path, newline="", encoding="utf-8") as fh:
+            for row in csv.DictReader(fh):
+                if row.get("time/episodes") and row.get("eq/n_basis"):
+                    out[int(float(row["time/episodes"]))] = int(float(row["eq/n_basis"]))
+    return out
+
+
+def basis_at(per_trial: dict[int, int], trials: int, initial: int | None) -> float:
+    """Basis functions after ``trials`` trials: the last record at or before it.
+
+    :param per_trial: from :func:`read_basis`
+    :param trials: the trial count
+    :param initial: the count before training (``None``: not EQ)
+    :return: the count (NaN when not EQ)
+    """
+    known = [t for t in per_trial if t <= trials]
+    return math.nan if initial is None else float(per_trial[max(known)] if known else initial)
+
+
+@dataclass
+class PaperGroup:
+    """One entry of a paper sweep, read back: its label, completed runs, the first run's
+    config, each run's basis counts (:func:`read_basis`) and final policy (EQ only)."""
+
+    key: str
+    runs: list[RunInfo]
+    config: Any
+    basis: list[dict[int, int]] = field(default_factory=list)
+    policies: list[Any] = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        """The display name."""
+        return LABELS.get(self.key, self.key)
+
+    @property
+    def initial(self) -> int | None:
+        """Basis functions before training, from the config (``None``: not EQ)."""
+        kw = self.config.algo.policy_kwargs
+        if self.config.algo.name != "eq":
+            return None
+        if kw.get("centers") is not None:
+            return len(kw["centers"])
+        d = len(self.policies[0].mu_np[0]) if self.policies else 1
+        return int(np.prod(kw.get("grid") or [DEFAULT_CELLS_PER_AXIS] * d))
+
+
+def _stats(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
+    """``key`` and :func:`stats_row` of every metric of per-seed rows."""
+    out: dict[str, Any] = {**key, "n_seeds": len(rows)}
+    for name in rows[0] if rows else ():
+        out.update(stats_row(name, [r[name] for r in rows]))
+    return out
+
+
+def paper_curves(task: PaperTask, groups: list[PaperGroup], limit: int) -> list[dict[str, Any]]:
+    """Mean and CI over seeds of every metric and ``n_basis``, per group, rule and evaluation point.
+
+    :param task: the task
+    :param groups: the groups
+    :param limit: the time limit
+    :return: the rows of ``<task>_curves.csv``
+    """
+    per: dict[tuple[str, str, int], list[dict[str, float]]] = {}
+    for g in groups:
+        for run, basis in zip(g.runs, g.basis, strict=True):
+            for r in run.evaluations():
+                metrics = task_metrics(task, r, limit) | {"n_basis": basis_at(basis, r["trials"], g.initial)}
+                per.setdefault((g.key, r["rule"], r["trials"]), []).append(metrics)
+    return [_stats(v, group=g, rule=r, trials=t) for (g, r, t), v in sorted(per.items(), key=_order(groups))]
+
+
+def _order(groups: list[PaperGroup]) -> Callable[[Any], Any]:
+    """Sort key of ``((group, rule, ...), value)`` items: the groups' order, then the rest."""
+    keys = [g.key for g in groups]
+    return lambda item: (keys.index(item[0][0]), *item[0][1:])
+
+
+def paper_basis(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any]]:
+    """Basis functions after every trial (mean, CI, min, max over seeds) beside the paper's.
+
+    :param task: the task
+    :param groups: the groups
+    :return: the rows of ``<task>_basis.csv`` (EQ groups only)
+    """
+    rows = []
+    for g in (g for g in groups if g.initial is not None):
+        for trials in range(max(max(b, default=0) for b in g.basis) + 1):
+            values = [basis_at(b, trials, g.initial) for b in g.basis]
+            row = {"group": g.key, "trials": trials, "n_seeds": len(values), **stats_row("n_basis", values)}
+            rows.append(row | {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)})
+    return rows
+
+
+def paper_allocations(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any]]:
+    """The final basis functions of every EQ seed: centre, width and greedy action, by centre.
+
+    :param task: the task
+    :param groups: the groups
+    :return: the rows of ``<task>_allocation.csv``
+    """
+    rows = []
+    for g in groups:
+        for run, policy in zip(g.runs, g.policies, strict=False):
+            greedy = policy.q_values(policy.mu_np).argmax(axis=1)
+            for rank, m in enumerate(np.lexsort(policy.mu_np.T[::-1])):
+                row = {
+                    "group": g.key,
+                    "seed": run.status.get("seed"),
+                    "n_basis": policy.n_basis,
+                    "rank": rank,
+                }
+                row["greedy_action"] = task.action_names[int(greedy[m])]
+                for i, value in enumerate(policy.mu_np[m]):
+                    row |= {f"center_{i}": float(value), f"sigma_{i}": float(np.sqrt(policy.cov_np[m][i, i]))}
+                rows.append(row)
+    return rows
+
+
+def representative(task: PaperTask, g: PaperGroup) -> int:
+    """A representative seed of a group: the most common final count; among those, the final
+    headline metric (Boltzmann rule) closest to their median.
+
+    :param task: the task
+    :param g: an EQ group
+    :return: the index of its run
+    """
+    counts = [p.n_basis for p in g.policies]
+    mode = max(set(counts), key=lambda v: (counts.count(v), -v))
+    pool = [i for i, c in enumerate(counts) if c == mode]
+    key = "success_rate" if task.name == "goalie" else "mean_steps_to_goal"
+    values = [[r for r in g.runs[i].evaluations() if r["rule"] == "stochastic"][-1][key] for i in pool]
+    return pool[int(np.argmin(np.abs(np.array(values) - np.median(values))))]
+
+
+def paper_robustness(task: PaperTask, groups: list[PaperGroup], limit: int) -> list[dict[str, Any]]:
+    """The final models in every robustness condition (``robustness.csv`` of each run): mean and CI
+    over seeds of each metric and of its paired change from the same seed's nominal env (``delta_*``).
+
+    :param task: the task
+    :param groups: the groups
+    :param limit: the time limit
+    :return: the rows of ``robustness.csv`` for this task
+    """
+    per: dict[tuple[str, str, str], list[dict[str, float]]] = {}
+    for g in groups:
+        for path in (run.run_dir / "robustness.csv" for run in g.runs):
+            with open(path, newline="", encoding="utf-8") if path.is_file() else io.StringIO() as fh:
+                found = {
+                    (r["condition"], r["rule"]): task_metrics(task, r, limit) for r in csv.DictReader(fh)
+                }
+            for (condition, rule), m in found.items():
+                base = found.get(("nominal", rule), m)
+                per.setdefault((g.key, condition, rule), []).append(
+                    m | {f"delta_{k}": m[k] - base[k] for k in m}
+                )
+    return [
+        _stats(v, task=task.name, group=g, condition=c, rule=r, time_limit=limit)
+        for (g, c, r), v in sorted(per.items(), key=_order(groups))
+    ]
+
+
+def _pick(rows: Sequence[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
+    return next((r for r in rows if all(r.get(k) == v for k, v in where.items())), None)
+
+
+def _md_table(header: Sequence[str], body: Iterable[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    return [*lines, *("| " + " | ".join(row) + " |" for row in body), ""]
+
+
+@dataclass
+class PaperTables:
+    """What :func:`report_paper` computes of one task, for its figures and ``tables.md``."""
+
+    task: PaperTask
+    groups: list[PaperGroup]
+    limit: int
+    scripted: dict[str, dict[str, float]]
+    curves: list[dict[str, Any]]
+    basis: list[dict[str, Any]]
+    allocation: list[dict[str, Any]]
+    robustness: list[dict[str, Any]]
+
+    def figures(self, out: Path) -> list[Path]:
+        """``<task>_curves.png``, ``<task>_basis.png``, ``<task>_allocation.png``."""
+        task, limit = self.task, self.limit
+        panels = []
+        for metric, ylabel, scale in task.metrics:
+            ref = self.scripted.get("nominal", {}).get(metric, math.nan) * scale
+            refs = [(ref, "scripted policy (same placements)", "--")] if not math.isnan(ref) else []
+            refs += [(limit, f"time limit ({limit})", ":")] if metric == "steps" else []
+            ylim = (0.0, metric_range(metric, limit)[1] * scale)
+            for rule in RULES:
+                series = []
+                for g in self.groups:
+                    sel = [r for r in self.curves if r["group"] == g.key and r["rule"] == rule]
+                    x, mean, high = (
+                        np.array([r[k] for r in sel], float) for k in ("trials", metric, f"{metric}_ci_high")
+                    )
+                    series.append(Series(g.label, x, mean * scale, (high - mean) * scale, COLORS.get(g.key)))
+                panels.append(
+                    Panel(RULE_TITLES[rule], "trials (training episodes)", ylabel, series, refs, ylim)
+                )
+        n = max((r["n_seeds"] for r in self.curves), default=0)
+        title = f"{task.title}: mean over {n} seeds, 95% t-bands (clipped to the metric's range)"
+        written = [plot_panels(panels, out / f"{task.name}_curves.png", title, 2)]
+        series = []
+        for g in (g for g in self.groups if g.initial is not None):
+            sel = [r for r in self.basis if r["group"] == g.key]
+            x, mean, high = (
+                np.array([r[k] for r in sel], float) for k in ("trials", "n_basis", "n_basis_ci_high")
+            )
+            series.append(Series(g.label, x, mean, high - mean, COLORS.get(g.key), None))
+        if task.paper_basis:
+            x, y = (np.array(v, float) for v in zip(*sorted(task.paper_basis.items()), strict=True))
+            series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
+        refs = [(4.0, "paper, section 4.2: 4 functions at the end", "--")] if task.name == "goalie" else []
+        top = max((g.initial or 0) for g in self.groups) * 1.05
+        panel = Panel(
+            "basis functions (training acts by the Boltzmann rule)", "trials", "count", series, refs, (0, top)
+        )
+        written.append(
+            plot_panels([panel], out / f"{task.name}_basis.png", f"{task.title}: mean, 95% CI over seeds")
+        )
+        drawn = [g for g in self.groups if g.policies and g.config.callbacks.unification.enabled]
+        return written + (
+            [self.allocation_figure(drawn, out / f"{task.name}_allocation.png")] if drawn else []
+        )
+
+    def allocation_figure(self, groups: list[PaperGroup], path: Path) -> Path:
+        """The final allocation of a representative seed per EQ group (:mod:`eqsb3.basis_figure`)."""
+        import matplotlib.pyplot as plt
+
+        from eqsb3.basis_figure import plot_basis_allocation
+
+        task, one_d = self.task, self.task.name == "goalie"
+        fig, axes = plt.subplots(
+            1, len(groups), figsize=(7.0 * len(groups), 4.6 if one_d else 5.6), squeeze=False
+        )
+        for ax, g in zip(axes[0], groups, strict=True):
+            i = representative(task, g)
+            title = f"{g.label}, seed {g.runs[i].status.get('seed')}: {g.policies[i].n_basis} functions"
+            plot_basis_allocation(g.policies[i], ax, title, task.action_names, task.axis_labels)
+            if one_d:  # the reward band of eq. 32, and the angles where the ball is in the goal (eq. 31)
+                for edge in (160, 200):
+                    ax.axvline(edge, color="black", ls="--", lw=0.8)
+                ax.set_xlim(60, 300)
+        fig.suptitle(f"{task.title}: final allocation of a representative seed (colour: greedy action)")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
+
+    def markdown(self) -> list[str]:
+        """The task's part of ``tables.md``."""
+        task, groups, limit = self.task, self.groups, self.limit
+        nominal = self.scripted.get("nominal", {})
+        scripted_text = ", ".join(
+            f"{label} {fmt(nominal.get(m), 1, scale=s)}" for m, label, s in task.metrics
+        )
+        lines = [
+            f"## {task.title}",
+            "",
+            f"Scripted policy (same protocol and placements): {scripted_text}.",
+            "",
+        ]
+        names = [g.label for g in groups]
+        for metric, label, scale in task.metrics:
+            for rule in RULES:
+                points = sorted({r["trials"] for r in self.curves if r["rule"] == rule})
+                body = [
+                    [
+                        str(t),
+                        *(
+                            fmt_ci(_pick(self.curves, group=g.key, rule=rule, trials=t), metric, limit, scale)
+                            for g in groups
+                        ),
+                    ]
+                    for t in points
+                ]
+                lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *_md_table(["trials", *names], body)]
+        eq = [g for g in groups if g.initial is not None]
+        lines += ["**Basis functions after N trials** (mean [95% CI] over seeds)", ""]
+        body = [
+            [
+                str(t),
+                fmt(task.paper_basis.get(t)),
+                *(fmt_ci(_pick(self.basis, group=g.key, trials=t), "n_basis", 1e9) for g in eq),
+            ]
+            for t in task.basis_points
+        ]
+        lines += _md_table(["trials", "paper", *(g.label for g in eq)], body)
+        for g in (g for g in eq if g.config.callbacks.unification.enabled):
+            seeds = [run.status.get("seed") for run in g.runs]
+            patterns = [
+                tuple(r["greedy_action"] for r in self.allocation if r["group"] == g.key and r["seed"] == s)
+                for s in seeds
+            ]
+            text = f"- {g.label}: final counts {sorted(len(p) for p in patterns)}"
+            if task.name == "goalie":
+                paper = ", ".join(PAPER_GOALIE_PATTERN)
+                text += f"; the paper's four ({paper}) in {patterns.count(PAPER_GOALIE_PATTERN)} of {len(seeds)} seeds"
+            common = sorted(set(patterns), key=lambda p: -patterns.count(p))[:3]
+            lines.append(
+                text
+                + "; greedy actions by centre: "
+                + "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
+            )
+        metric, label, scale = task.metrics[0]
+        conditions = list(dict.fromkeys(r["condition"] for r in self.robustness))
+        for rule in RULES if conditions else ():
+            lines += [
+                "",
+                f"**Robustness: {label} of the final models, {RULE_TITLES[rule]}** (Δ: paired change)",
+                "",
+            ]
+            body = []
+            for c in conditions:
+                cells = [c, fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale)]
+                for g in groups:
+                    row = _pick(self.robustness, group=g.key, condition=c, rule=rule)
+                    delta = (
+                        ""
+                        if row is None or c == "nominal"
+                        else f" (Δ {fmt(row[f'delta_{metric}'], 1, scale=scale)})"
+                    )
+                    cells.append(fmt_ci(row, metric, limit, scale) + delta)
+                body.append(cells)
+            lines += _md_table(["condition", "scripted", *names], body)
+        return lines
+
+
+def read_paper_sweep(folder: str | Path) -> tuple[PaperTables, list[dict[str, Any]]]:
+    """Read a paper sweep folder back and compute everything its report shows.
+
+    The scripted policy is measured here, by :func:`eqsb3.evaluation.evaluate_conditions` with
+    the runs' own evaluation settings: the same protocol, placements and conditions.
+
+    :param folder: the sweep folder (``paper_ball`` or ``paper_goalie``)
+    :return: the tables, and the cells that did not complete
+    :raises FileNotFoundError: when it has no completed run
+    :raises ValueError: when its env is not one of the paper's tasks
+    """
+    import gymnasium as gym
+
+    from eqsb3.config import load_config, resolve_algorithm
+
+    runs, failures = find_runs(folder)
+    if not runs:
+        raise FileNotFoundError(f"no completed run folder under {folder}")
+    groups = [
+        PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml"))) for k, v in by_group(runs).items()
+    ]
+    first = groups[0].config
+    if first.env.id not in PAPER_TASKS:
+        raise ValueError(f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {first.env.id!r}")
+    task = PAPER_TASKS[first.env.id]
+    for g in groups:
+        g.basis = [read_basis(run.run_dir) for run in g.runs]
+        if g.config.algo.name == "eq":
+            algo = resolve_algorithm(g.config.algo.name)
+            g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
+    env = gym.make(first.env.id, **first.env.kwargs)
+    limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
+    env.close()
+    ev = first.callbacks.evaluation
+    policy = FunctionPolicy(task.scripted)
+    rows = evaluate_conditions(
+        policy, first.env.id, first.env.kwargs, ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs
+    )
+    scripted_metrics = {r["condition"]: task_metrics(task, r, limit) for r in rows}
+    curves, basis = paper_curves(task, groups, limit), paper_basis(task, groups)
+    allocation, robust = paper_allocations(task, groups), paper_robustness(task, groups, limit)
+    tables = PaperTables(task, groups, limit, scripted_metrics, curves, basis, allocation, robust)
+    return tables, failures
+
+
+def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str, Any]) -> list[Path]:
+    """The paper's tables, CSVs and PNGs from the sweep folders of ``paper_ball`` / ``paper_goalie``.
+
+    :param folders: the sweep folders (one per task)
+    :param out: the output folder (``results/paper``)
+    :param info: the manifest (:func:`manifest`: command, commit, clean or not)
+    :return: the files written
+    :raises FileNotFoundError: when a folder has no completed run
+    :raises ValueError: when a folder's env is not one of the paper's tasks
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    dirty = "**Made from a checkout with uncommitted changes: not a result.** " if info["dirty"] else ""
+    head = f"{dirty}Generated by `{info['command']}` at commit `{info['commit']}` ({info['started']})"
+    lines = [
+        "# Reproduction of the paper: tables",
+        "",
+        f"{head}; `README.md` beside it says what is measured.",
+        "",
+    ]
+    written, robust, runs, scripted_rows, sweeps = [], [], [], [], []
+    for folder in folders:
+        tables, failures = read_paper_sweep(folder)
+        task = tables.task
+        for name in ("curves", "basis", "allocation"):
+            write_csv(out / f"{task.name}_{name}.csv", getattr(tables, name))
+            written.append(out / f"{task.name}_{name}.csv")
+        written += tables.figures(out)
+        lines += [*tables.markdown(), *([f"Cells that did not complete: {failures}", ""] if failures else [])]
+        robust += tables.robustness
+        scripted_rows += [{"task": task.name, "condition": c, **m} for c, m in tables.scripted.items()]
+        for g in tables.groups:
+            for run, basis in zip(g.runs, g.basis, strict=True):
+                row = {
+                    "task": task.name,
+                    "group": g.key,
+                    **{k: run.status.get(k) for k in ("seed", "status", "trials")},
+                }
+                row.update(
+                    final_n_basis=basis[max(basis)] if basis else None,
+                    wall_time_s=run.status.get("wall_time_s"),
+                )
+                runs.append(row | {"run_dir": os.path.relpath(run.run_dir, out)})
+        seeds = sorted({run.status.get("seed") for g in tables.groups for run in g.runs})
+        sweeps.append({"folder": str(folder), "task": task.name, "seeds": seeds, "failed": failures})
+    for name, rows in (("robustness", robust), ("scripted", scripted_rows), ("runs", runs)):
+        write_csv(out / f"{name}.csv", rows)
+        written.append(out / f"{name}.csv")
+    written.append(plot_robustness(robust, out / "robustness.png"))
+    write_text_atomic(out / "tables.md", "\n".join(lines) + "\n")
+    write_json_atomic(out / "manifest.json", {**info, "sweeps": sweeps})
+    return [*written, out / "tables.md", out / "manifest.json"]
+
+
+def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Bars of each task's headline metric per condition and group, one panel per rule, with
+    95% whiskers clipped to the metric's range.
+
+    :param rows: the rows of ``robustness.csv`` (:func:`paper_robustness`)
+    :param path: the PNG
+    :return: ``path``
+    """
+    import matplotlib.pyplot as plt
+
+    tasks = [t for t in PAPER_TASKS.values() if any(r["task"] == t.name for r in rows)]
+    fig, axes = plt.subplots(max(1, len(tasks)), 2, figsize=(14, 4.2 * max(1, len(tasks))), squeeze=False)
+    for ax_row, task in zip(axes, tasks, strict=False):
+        (metric, ylabel, scale), sel = task.metrics[0], [r for r in rows if r["task"] == task.name]
+        conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
+        for ax, rule in zip(ax_row, RULES, strict=True):
+            for k, g in enumerate(groups):
+                pts = [
+                    (c, _pick(sel, group=g, condition=name, rule=rule)) for c, name in enumerate(conditions)
+                ]
+                pts = [(c - 0.4 + 0.8 / len(groups) * (k + 0.5), r) for c, r in pts if r is not None]
+                low, high = metric_range(metric, pts[0][1]["time_limit"]) if pts else (0, 1)
+                y = np.array([r[metric] for _, r in pts])
+                lo, hi = (
+                    np.clip([r[f"{metric}_ci_{s}"] for _, r in pts], low, high) for s in ("low", "high")
+                )
+                err = np.clip([y - lo, hi - y], 0, None) * scale
+                label = LABELS.get(g, g)
+                ax.bar(
+                    [x for x, _ in pts],
+                    y * scale,
+                    0.8 / len(groups),
+                    yerr=err,
+                    color=COLORS.get(g),
+                    label=label,
+                )
+            ax.set_xticks(range(len(conditions)), conditions, fontsize=8, rotation=15)
+            ax.set(ylabel=ylabel, title=f"{task.title}: {RULE_TITLES[rule]}")
+            ax.grid(axis="y", alpha=0.3)
+        ax_row[-1].legend(fontsize=8)
+    fig.suptitle("Robustness: the final models in envs they were not trained in (whiskers: 95% t-interval)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# ----------------------------------------------------------------------------- provenance
+def git_state(where: Path | None = None) -> tuple[str, bool]:
+    """The checkout's commit and whether it has uncommitted changes (read-only).
+
+    :param where: a folder inside the checkout (default: this package's)
+    :return: ``(commit, dirty)``; ``("unknown", False)`` outside a git checkout
+    """
+    cwd = where or Path(__file__).resolve().parent
+    try:
+        run = [
+            subprocess.run(["git", *a], cwd=cwd, capture_output=True, text=True, check=True).stdout
+            for a in (("rev-parse", "--short", "HEAD"), ("status", "--porcelain", "--untracked-files=no"))
+        ]
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown", False
+    return run[0].strip(), bool(run[1].strip())
+
+
+def manifest(command: str, started: float, **extra: Any) -> dict[str, Any]:
+    """What a results page was made from: the command, commit, clean or not, versions, time.
+
+    :param command: the command line
+    :param started: its start (``time.time()``)
+    :param extra: more fields
+    :return: the manifest
+    """
+    import stable_baselines3
+    import torch
+
+    commit, dirty = git_state()
+    return {
+        "command": command,
+        "commit": commit,
+        "dirty": dirty,
+        "started": datetime.fromtimestamp(started).isoformat(timespec="seconds"),
+        "wall_time_s": round(time.time() - started, 1),
+        "versions": {
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "torch": torch.__version__,
+            "stable_baselines3": stable_baselines3.__version__,
+        },
+        **extra,
+    }
+
+
+# ----------------------------------------------------------------------------- CLI
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser of ``python -m eqsb3.report``.
+
+    :return: the parser
+    """
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        usage="python -m eqsb3.report FOLDER [FOLDER ...] [--out DIR] [--rule greedy|stochastic] [--paper]",
+        description="Curves (95%% bands), tables and CSVs of sweep folders or log dirs of trainer runs.",
+    )
+    parser.add_argument("folders", nargs="+", metavar="FOLDER", help="sweep folders (or log dirs of runs)")
+    parser.add_argument("--out", metavar="DIR", help="where to write (default: the folder itself)")
+    parser.add_argument("--rule", action="append", choices=RULES, help="rules to draw (default: all found)")
+    parser.add_argument(
+        "--paper",
+        action="store_true",
+        help="the paper's reproduction from the paper_ball / paper_goalie sweeps",
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m eqsb3.report``.
+
+    :param argv: command-line arguments
+    :return: 0, or 2 when a folder is missing or holds no completed run
+    """
+    args = build_parser().parse_args(argv)
+    started = time.time()
+    for folder in args.folders:
+        if not Path(folder).is_dir():
+            print(
+                f"{PROG}: error: FOLDER: expected a folder, found no such folder {folder!r}", file=sys.stderr
+            )
+            return 2
+    try:
+        if args.paper:
+            out = Path(args.out or "results/paper")
+            command = "python -m eqsb3.report --paper " + " ".join(args.folders) + f" --out {out}"
+            written = report_paper(args.folders, out, manifest(command, started))
+            print(f"{PROG}: {len(written)} files -> {out}")
+            return 0
+        if len(args.folders) != 1:
+            print(
+                f"{PROG}: error: FOLDER: expected one folder without --paper, found {len(args.folders)}",
+                file=sys.stderr,
+            )
+            return 2
+        outputs = report_sweep(args.folders[0], args.out, rules=args.rule)
+    except FileNotFoundError as exc:
+        print(f"{PROG}: error: FOLDER: expected completed runs, found none ({exc})", file=sys.stderr)
+        return 2
+    print(outputs.markdown.read_text(), end="")
+    print(f"{PROG}: {outputs.png}, {outputs.markdown}, {outputs.csv}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,339 @@
+"""Typed YAML -> dataclasses, with one-line errors: the machinery under every config of eqsb3.
+
+The trainer's config (:mod:`eqsb3.config`), a sweep (:mod:`eqsb3.sweep`) and a tune config
+(:mod:`eqsb3.tune`) are dataclasses whose type hints are the schema. :func:`build` checks a
+mapping parsed from YAML against them: an unknown key gets the closest known one as a
+suggestion, a wrong type says what was expected and what was found, and every problem is a
+:class:`ConfigError` whose message is one line, ``<dotted key>: <expected ..., found ...>``.
+``--set KEY=VALUE`` overrides (:func:`apply_overrides`) are applied to the raw mapping first,
+so a typo'd override is reported exactly like one written in the file.
+
+Why not pydantic or cattrs: both were measured against this (see the README's design
+notes): their errors are several lines with the library's own vocabulary and need an adapter
+of about the same size to read as one line with a suggestion, pydantic accepts ``"3"`` for an
+integer unless made strict, and either adds a compiled dependency; the checks here are about
+120 lines.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import types
+import typing
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Literal, Union, get_args, get_origin
+
+import yaml
+
+NEWLINE_END = "\n..."  # what yaml.safe_dump adds after a plain scalar
+#: Extra text for an unknown key of a given dataclass (``{key}`` is the key), e.g. where it belongs.
+UNKNOWN_KEY_HINTS: dict[type, str] = {}
+
+
+class ConfigError(ValueError):
+    """A config problem, reported as one line ``<key>: <what was expected, what was found>``.
+
+    :param key: the dotted key (or the command-line option) at fault
+    :param message: what was expected and what was found
+    """
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message
+
+
+# ----------------------------------------------------------------------------- words
+def describe_type(tp: Any) -> str:
+    """A reader's name for a type hint ("an integer", "one of 'a', 'b'", ...).
+
+    :param tp: a type hint of the schema
+    :return: the text
+    """
+    origin = get_origin(tp)
+    if tp is Any:
+        return "any value"
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        parts = [describe_type(a) for a in args if a is not type(None)]
+        if type(None) in args:
+            parts.append("null")
+        return ", ".join(parts[:-1]) + " or " + parts[-1] if len(parts) > 1 else parts[0]
+    if origin is Literal:
+        choices = get_args(tp)
+        return repr(choices[0]) if len(choices) == 1 else "one of " + ", ".join(repr(a) for a in choices)
+    if origin is list:
+        (item,) = get_args(tp)
+        plural = {int: "integers", float: "numbers", str: "strings", bool: "booleans"}
+        return f"a list of {plural.get(item) or '(' + describe_type(item) + ')'}"
+    if origin is dict or tp is dict or dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return {bool: "true/false", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
+
+
+def describe_value(value: Any) -> str:
+    """A short rendering of a found value with its YAML type.
+
+    :param value: a value parsed from YAML
+    :return: e.g. ``'many' (string)``
+    """
+    if value is None:
+        return "null"
+    kind = {bool: "boolean", int: "integer", float: "number", str: "string", list: "list", dict: "mapping"}
+    text = repr(value)
+    return f"{text if len(text) <= 60 else text[:57] + '...'} ({kind.get(type(value), type(value).__name__)})"
+
+
+def suggest(word: str, choices: Sequence[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest choice, or an empty string.
+
+    :param word: what was written
+    :param choices: what is known
+    :return: the hint
+    """
+    match = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one short line.
+
+    :param exc: the exception
+    :return: its text, whitespace collapsed, at most 200 characters
+    """
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+# ----------------------------------------------------------------------------- checking
+def convert(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the type hint ``tp`` and return it converted.
+
+    :param value: a value parsed from YAML
+    :param tp: the field's type hint
+    :param key: dotted key, for the error message
+    :return: the value (ints become floats for float fields; dataclasses are built)
+    :raises ConfigError: when the value does not fit
+    """
+    origin = get_origin(tp)
+    expected = f"expected {describe_type(tp)}, found {describe_value(value)}"
+    if tp is Any:
+        return value
+    if dataclasses.is_dataclass(tp):
+        return build(tp, value, key)  # type: ignore[arg-type]
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        arms = [a for a in args if a is not type(None)]
+        for arm in arms:
+            try:
+                return convert(value, arm, key)
+            except ConfigError as exc:
+                if len(arms) == 1 and exc.key != key:  # Optional[X]: X's own, more precise, error
+                    raise
+        raise ConfigError(key, expected)
+    if origin is Literal:
+        choices = get_args(tp)
+        if value in choices and type(value) in {type(c) for c in choices}:
+            return value
+        hint = suggest(value, [str(c) for c in choices]) if isinstance(value, str) else ""
+        raise ConfigError(key, f"expected {describe_type(tp)}{hint}, found {describe_value(value)}")
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(key, expected)
+        (item,) = get_args(tp)
+        return [convert(v, item, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin is dict or tp is dict:
+        if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+            raise ConfigError(key, f"expected a mapping with string keys, found {describe_value(value)}")
+        return dict(value)
+    if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if tp in (bool, str) and isinstance(value, tp):
+        return value
+    if tp is int and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if tp not in (bool, int, float, str):  # pragma: no cover - the schemas use only the types above
+        raise TypeError(f"unsupported type hint {tp!r} for {key}")
+    raise ConfigError(key, expected)
+
+
+def build(cls: type, data: Any, prefix: str = "") -> Any:
+    """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
+
+    :param cls: a schema dataclass
+    :param data: the mapping parsed from YAML
+    :param prefix: dotted key of this section (``""`` for the top level)
+    :return: an instance of ``cls``
+    :raises ConfigError: on an unknown key or a value of the wrong type
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(prefix or "config", f"expected a mapping, found {describe_value(data)}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    kwargs = {}
+    for key, value in data.items():
+        dotted = f"{prefix}.{key}" if prefix else str(key)
+        if key not in names:
+            hint = suggest(str(key), names) or UNKNOWN_KEY_HINTS.get(cls, "").format(key=key)
+            raise ConfigError(dotted, f"unknown key{hint}; expected one of {', '.join(names)}")
+        kwargs[key] = convert(value, hints[key], dotted)
+    return cls(**kwargs)
+
+
+def check_positive(key: str, value: int | None, allow_none: bool = True) -> None:
+    """A count must be a positive integer (or null where ``allow_none``).
+
+    :param key: the dotted key
+    :param value: the value
+    :param allow_none: accept ``None``
+    :raises ConfigError: otherwise
+    """
+    if value is None and allow_none:
+        return
+    if value is None or value < 1:
+        raise ConfigError(key, f"expected a positive integer, found {describe_value(value)}")
+
+
+def check_folder_name(key: str, name: str | None) -> None:
+    """A name that becomes a folder: non-empty, no ``/``, not ``.`` or ``..``.
+
+    :param key: the dotted key
+    :param name: the value
+    :raises ConfigError: otherwise
+    """
+    if not name or "/" in name or name in {".", ".."}:
+        raise ConfigError(key, f"expected a folder name without '/', found {describe_value(name)}")
+
+
+def check_seeds(key: str, seeds: Sequence[int]) -> None:
+    """Seeds: a non-empty list of distinct non-negative integers.
+
+    :param key: the dotted key
+    :param seeds: the value
+    :raises ConfigError: otherwise
+    """
+    if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+        raise ConfigError(key, f"expected distinct non-negative integers, found {list(seeds)}")
+
+
+# ----------------------------------------------------------------------------- YAML and overrides
+def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
+    """Read a YAML mapping.
+
+    :param path: the file
+    :param key: what to name in an error
+    :return: the mapping (``{}`` for an empty file)
+    :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(key, f"expected a readable file, found {exc.strerror}: {str(path)!r}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "a syntax error"
+        raise ConfigError(key, f"expected valid YAML, found {problem}{where} in {str(path)!r}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(key, f"expected a YAML mapping, found {describe_value(data)} in {str(path)!r}")
+    return data
+
+
+class YamlDumper(yaml.SafeDumper):
+    """YAML in block style, except lists of scalars, which stay on one line (``[4, 4]``)."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
+    flow = all(not isinstance(item, (list, dict)) for item in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+YamlDumper.add_representer(list, _represent_list)
+
+
+def dump_yaml(data: dict[str, Any], header: str = "") -> str:
+    """Plain data as YAML text (keys in order), with comment lines first.
+
+    :param data: nested dicts and lists
+    :param header: comment lines (without ``#``)
+    :return: the text
+    """
+    lines = "".join(f"# {line}\n" for line in header.splitlines())
+    return lines + yaml.dump(data, Dumper=YamlDumper, sort_keys=False, default_flow_style=False, width=100)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML).
+
+    :param text: the option's argument
+    :return: ``(dotted key, value)``
+    :raises ConfigError: on a missing ``=``, an empty key part, or a value that is not YAML
+    """
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ConfigError(
+            "--set", f"expected KEY=VALUE with a dotted KEY such as algo.name=dqn, found {text!r}"
+        )
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        raise ConfigError(key, f"expected a YAML value after '=', found {raw!r}") from None
+    return key, value
+
+
+def format_override(key: str, value: Any) -> str:
+    """A ``KEY=VALUE`` override (as the trainer's ``--set``) that parses back to ``value``.
+
+    :param key: a dotted key
+    :param value: a YAML-representable value
+    :return: the override text
+    :raises ConfigError: when the value does not survive the round trip (e.g. a multi-line string)
+    """
+    try:
+        text = yaml.safe_dump(value, default_flow_style=True, width=10**9).strip()
+    except yaml.YAMLError:
+        raise ConfigError(key, f"expected a YAML value, found {describe_value(value)}") from None
+    override = f"{key}={text.removesuffix(NEWLINE_END).strip()}"
+    if "\n" in override or parse_override(override) != (key, value):
+        raise ConfigError(key, f"expected a value that fits on one line, found {describe_value(value)}")
+    return override
+
+
+def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
+    """Apply ``--set`` overrides to raw config data (before the schema checks them).
+
+    Missing intermediate mappings are created, so an unknown key (``algo.nme=...``) is
+    reported by the schema exactly like one written in the file.
+
+    :param data: raw config mapping (not modified)
+    :param overrides: ``KEY=VALUE`` strings, applied in order
+    :return: a new mapping with the overrides applied
+    :raises ConfigError: on a malformed override or one that goes through a non-mapping
+    """
+    data = copy.deepcopy(data)
+    for text in overrides:
+        key, value = parse_override(text)
+        parts = key.split(".")
+        node = data
+        for depth, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            elif not isinstance(child, dict):
+                raise ConfigError(
+                    ".".join(parts[: depth + 1]),
+                    f"expected a mapping to set {parts[depth + 1]!r} in, found {describe_value(child)}",
+                )
+            node = child
+        node[parts[-1]] = value
+    return data
