@@ -282,11 +282,7 @@ UNKNOWN_KEY_HINTS[AlgoConfig] = " (arguments of the algorithm go under algo.kwar
 
 
 def to_dict(config: Config) -> dict[str, Any]:
-    """The config as plain data (what :func:`dump_config` writes and :func:`from_dict` reads).
-
-    :param config: a config
-    :return: nested dicts and lists
-    """
+    """The config as plain data (what :func:`dump_config` writes and :func:`from_dict` reads)."""
     return dataclasses.asdict(config)
 
 
@@ -308,7 +304,6 @@ def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
 def _check_values(config: Config) -> None:
     """Range checks that the types alone cannot express.
 
-    :param config: a config whose types are already checked
     :raises ConfigError: on the first value out of range
     """
 
@@ -353,10 +348,7 @@ def _check_values(config: Config) -> None:
 
 # ----------------------------------------------------------------------------- files
 def packaged_configs() -> dict[str, Path]:
-    """The configs shipped inside the package (``eqsb3/configs/*.yaml``), by name.
-
-    :return: mapping from config name (file stem) to its path
-    """
+    """The configs shipped inside the package (``eqsb3/configs/*.yaml``), by name."""
     root = importlib.resources.files(CONFIG_PACKAGE) / CONFIG_DIR
     if not root.is_dir():
         return {}
@@ -418,12 +410,7 @@ def load_config(
 
 
 def dump_config(config: Config, header: str = "") -> str:
-    """The config as YAML text that :func:`load_config` reads back to an equal config.
-
-    :param config: a config
-    :param header: comment lines to put first (without ``#``)
-    :return: YAML text
-    """
+    """The config as YAML text that :func:`load_config` reads back to an equal config."""
     return dump_yaml(to_dict(config), header)
 
 
@@ -432,8 +419,6 @@ def resolve_resume(path: str) -> Path:
     """The checkpoint to resume from: a ``.zip``, or a run folder's newest complete
     checkpoint (``checkpoints/*_steps.zip`` with its ``.json``), else its ``model.zip``.
 
-    :param path: a ``.zip`` file or a run folder
-    :return: the path of the model ``.zip``
     :raises ConfigError: when there is nothing to resume from
     """
     p = Path(path)
@@ -463,8 +448,6 @@ def _steps_of(name: str) -> int:
 def run_config_of(resume: str) -> Path:
     """The config.yaml of the run a checkpoint (or run folder) belongs to.
 
-    :param resume: a checkpoint ``.zip`` or a run folder
-    :return: the path of that run's config.yaml
     :raises ConfigError: when it cannot be found
     """
     zip_path = resolve_resume(resume)
@@ -481,8 +464,6 @@ def run_config_of(resume: str) -> Path:
 def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
     """The algorithm class of ``algo.name``.
 
-    :param name: a short name (:data:`ALGORITHMS`) or ``module:Class``
-    :return: a subclass of :class:`stable_baselines3.common.base_class.BaseAlgorithm`
     :raises ConfigError: when it is unknown, not installed or not an SB3 algorithm
     """
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -526,9 +507,6 @@ def _import_object(target: str, key: str) -> Any:
 def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
     """The policy class of ``algo.policy``.
 
-    :param algo_cls: the algorithm class
-    :param name: one of the algorithm's policy aliases or ``module:Class``
-    :return: the policy class
     :raises ConfigError: when it is unknown
     """
     aliases = getattr(algo_cls, "policy_aliases", {})
@@ -546,21 +524,13 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
 def default_policy(algo_cls: type[BaseAlgorithm]) -> str:
     """The policy used when ``algo.policy`` is null: ``RBFPolicy`` if the algorithm has
     it, else ``MlpPolicy``.
-
-    :param algo_cls: the algorithm class
-    :return: a policy alias
     """
     aliases = getattr(algo_cls, "policy_aliases", {})
     return "RBFPolicy" if "RBFPolicy" in aliases else "MlpPolicy"
 
 
 def _parameter_names(cls_or_func: Any, skip: Sequence[str]) -> list[str] | None:
-    """Keyword names a class (following ``**kwargs`` up its bases) or callable accepts.
-
-    :param cls_or_func: a class or a callable
-    :param skip: names the trainer passes itself
-    :return: the names, or ``None`` when anything goes (``**kwargs`` to the end)
-    """
+    """Keyword names a class (following ``**kwargs`` up its bases) or callable accepts."""
     funcs = (
         [c.__init__ for c in cls_or_func.__mro__ if "__init__" in vars(c)]
         if isinstance(cls_or_func, type)
@@ -586,10 +556,6 @@ def _parameter_names(cls_or_func: Any, skip: Sequence[str]) -> list[str] | None:
 def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[str]) -> None:
     """Check keyword names against a class's constructor (following ``**kwargs`` to its bases).
 
-    :param key: dotted key of the kwargs mapping
-    :param cls: the class
-    :param kwargs: the mapping to check
-    :param skip: positional parameters the trainer passes itself
     :raises ConfigError: on a name the constructor does not take
     """
     names = _parameter_names(cls, skip)

@@ -58,7 +58,6 @@ class FrameRecorder(gym.Wrapper):
 def check_video_support(path: str) -> None:
     """Check that ``--video PATH`` can be written, before anything runs.
 
-    :param path: the video file
     :raises ConfigError: on an unknown extension or a missing imageio (the ``video`` extra)
     """
     suffix = Path(path).suffix.lower()
@@ -74,12 +73,7 @@ def check_video_support(path: str) -> None:
 
 
 def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> None:
-    """Write frames as a GIF (imageio's pillow plugin) or an MP4 (imageio-ffmpeg).
-
-    :param path: ``.gif`` or ``.mp4`` file
-    :param frames: RGB images of equal shape (H, W, 3), uint8
-    :param fps: frames per second
-    """
+    """Write frames as a GIF (imageio's pillow plugin) or an MP4 (imageio-ffmpeg)."""
     import imageio.v2 as imageio
 
     path = Path(path)
@@ -99,8 +93,6 @@ def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> Non
 def load_run(run_dir: str | Path) -> Config:
     """The config of a run folder.
 
-    :param run_dir: a folder written by ``python -m eqsb3.train``
-    :return: its resolved config
     :raises ConfigError: when it is not a run folder
     """
     path = Path(run_dir) / "config.yaml"
@@ -110,10 +102,7 @@ def load_run(run_dir: str | Path) -> Config:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser of ``python -m eqsb3.enjoy``.
-
-    :return: the parser
-    """
+    """The command-line parser of ``python -m eqsb3.enjoy``."""
     parser = argparse.ArgumentParser(
         prog=PROG, description="Run a trained agent and print its steps to the goal."
     )
@@ -141,11 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m eqsb3.enjoy``.
-
-    :param argv: command-line arguments (default ``sys.argv[1:]``)
-    :return: exit status: 0, or 2 on a usage error
-    """
+    """Entry point of ``python -m eqsb3.enjoy``."""
     args = build_parser().parse_args(argv)
     try:
         if args.episodes < 1:

@@ -70,15 +70,9 @@ ROBUSTNESS_FIELDS: tuple[str, ...] = ("condition", "env_kwargs", *CSV_FIELDS)
 
 @dataclass(frozen=True)
 class EvaluationResult:
-    """Per-episode outcome of one evaluation.
-
-    :param rule: ``greedy`` or ``stochastic``
-    :param episode_lengths: each episode's length in steps
-    :param episode_rewards: each episode's undiscounted return
-    :param successes: each episode's ``info["is_success"]`` at its end, or ``None`` when
-        the env does not report it
-    :param time_limit: the env's ``max_episode_steps`` (``None`` if it has none)
-    """
+    """Per-episode outcome of one evaluation: the rule, each episode's length and undiscounted
+    return, its ``info["is_success"]`` at its end (``successes`` is ``None`` when the env does
+    not report it), and the env's time limit (``None`` if it has none)."""
 
     rule: str
     episode_lengths: np.ndarray
@@ -123,12 +117,7 @@ class EvaluationResult:
         return float(np.mean(self.episode_rewards))
 
     def row(self, trials: int | None, timesteps: int) -> dict[str, Any]:
-        """One ``evaluations.csv`` row.
-
-        :param trials: trials trained when evaluated (``None`` if unknown)
-        :param timesteps: env steps trained when evaluated
-        :return: a mapping with the keys of :data:`CSV_FIELDS`
-        """
+        """One ``evaluations.csv`` row."""
         return {
             "trials": "" if trials is None else trials,
             "timesteps": timesteps,
@@ -146,8 +135,6 @@ class EvaluationResult:
 class FunctionPolicy:
     """Adapt a function ``obs -> action`` (e.g. :func:`eqsb3_envs.scripted.ball_scripted_policy`)
     to SB3's ``predict``, so a hand-written policy is measured by the same protocol.
-
-    :param fn: maps one observation to one action
     """
 
     def __init__(self, fn: Any) -> None:
@@ -160,14 +147,7 @@ class FunctionPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        """Actions for a batch of observations (SB3's ``PolicyPredictor`` protocol).
-
-        :param observation: observations, shape (n_envs, ...)
-        :param state: unused
-        :param episode_start: unused
-        :param deterministic: unused (the function decides)
-        :return: ``(actions, None)``
-        """
+        """Actions for a batch of observations (SB3's ``PolicyPredictor`` protocol)."""
         return np.array([self.fn(obs) for obs in observation]), None
 
 
@@ -189,11 +169,7 @@ def make_eval_env(
 
 
 def time_limit_of(env: VecEnv) -> int | None:
-    """The time limit (``spec.max_episode_steps``) of a vectorized env's first copy.
-
-    :param env: a vectorized env
-    :return: the limit, or ``None``
-    """
+    """The time limit (``spec.max_episode_steps``) of a vectorized env's first copy."""
     try:
         spec = env.get_attr("spec", indices=0)[0]
     except (AttributeError, IndexError):
@@ -316,11 +292,7 @@ def evaluate_rules(
 
 
 def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
-    """Read an ``evaluations.csv`` back, with numbers parsed.
-
-    :param path: the CSV file
-    :return: one mapping per row (``trials`` is ``None`` where it was not known)
-    """
+    """Read an ``evaluations.csv`` back, with numbers parsed."""
     out = []
     with open(path, newline="", encoding="utf-8") as fh:
         for row in csv.DictReader(fh):
@@ -335,12 +307,7 @@ def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
 
 
 def tag_suffix(rule: str, primary: str) -> str:
-    """TensorBoard tag suffix of a rule: none for the primary rule, ``_<rule>`` otherwise.
-
-    :param rule: the rule
-    :param primary: the rule logged under the bare ``eval/*`` tags
-    :return: the suffix
-    """
+    """TensorBoard tag suffix of a rule: none for the primary rule, ``_<rule>`` otherwise."""
     return "" if rule == primary else f"_{rule}"
 
 

@@ -21,11 +21,7 @@ from typing import Any
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    """Write text through a temporary file renamed over ``path`` (readers never see half a file).
-
-    :param path: destination
-    :param text: the content
-    """
+    """Write text through a temporary file renamed over ``path`` (readers never see half a file)."""
     tmp = path.with_name(f".{path.name}.tmp")
     with open(tmp, "w", encoding="utf-8") as fh:
         fh.write(text)
@@ -35,32 +31,19 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 
 def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    """Write JSON through a temporary file renamed over ``path``.
-
-    :param path: destination
-    :param data: JSON-serializable mapping
-    """
+    """Write JSON through a temporary file renamed over ``path``."""
     write_text_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
 def csv_value(value: Any) -> Any:
-    """A cell of a CSV: ``None`` and NaN are empty, paths are strings, other values as they are.
-
-    :param value: the value
-    :return: what the CSV writer gets
-    """
+    """A cell of a CSV: ``None`` and NaN are empty, paths are strings, other values as they are."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     return str(value) if isinstance(value, Path) else value
 
 
 def csv_text(rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> str:
-    """Rows as CSV text.
-
-    :param rows: mappings
-    :param fields: column order (default: every key in the order first seen); missing keys are empty
-    :return: the text, header first
-    """
+    """Rows as CSV text."""
     if fields is None:
         fields = list(dict.fromkeys(k for row in rows for k in row))
     buffer = io.StringIO()
@@ -73,13 +56,7 @@ def csv_text(rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None
 def write_csv(
     path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None, append: bool = False
 ) -> None:
-    """The one CSV writer: a whole table written atomically, or rows appended to a growing log.
-
-    :param path: the file
-    :param rows: mappings
-    :param fields: column order (default: every key in the order first seen)
-    :param append: add the rows to the file (its header only when the file is new or empty)
-    """
+    """The one CSV writer: a whole table written atomically, or rows appended to a growing log."""
     text = csv_text(rows, fields)
     if not append:
         write_text_atomic(path, text)

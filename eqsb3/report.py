@@ -7,28 +7,16 @@
     python -m eqsb3.report runs/compare_ball --out results --rule stochastic
     python -m eqsb3.report --paper runs/paper_ball runs/paper_goalie --out results/paper
 
-Everything is read from what the trainer records in each run folder: ``evaluations.csv``
-(the paper's protocol, :mod:`eqsb3.evaluation`), the TensorBoard event files (SB3's
-``rollout/ep_len_mean``, read with tensorboard's ``EventAccumulator``), ``status.json`` (the
-final evaluation), ``progress.csv`` (``eq/n_basis`` after every trial), ``robustness.csv``
-(``callbacks.evaluation.conditions``) and ``model.zip`` (the final basis allocation).
+Everything is read from what the trainer records in each run folder (``evaluations.csv``,
+TensorBoard events, ``status.json``, ``progress.csv``, ``robustness.csv``, ``model.zip``). A
+sweep folder or log dir gets ``learning_curves.png`` (per action rule, one curve per group with
+a 95% band, plus SB3's ``rollout/ep_len_mean``), ``final_metrics.md`` and ``.csv``. ``--paper``
+writes the reproduction's curves, basis counts, allocations, robustness and the scripted
+reference (measured by the same protocol), as PNGs, CSVs and ``tables.md`` (tables only; the
+prose is the hand-written ``README.md`` beside it), and ``manifest.json`` (commit, clean or not).
 
-*A sweep or log dir* gets ``learning_curves.png`` (mean steps to the goal against trials, one
-panel per action rule, one curve per cell group with a 95% band, plus TensorBoard's training
-curve), ``final_metrics.md`` and ``final_metrics.csv``. Its runs are those of
-``sweep_summary.json`` when the folder has one (completed cells; the others are listed under
-the table), else every completed run found as ``<folder>/<group>/<run>/`` or ``<folder>/<run>/``.
-
-*The paper's reproduction* (``--paper``, the sweep folders of ``paper_ball`` and
-``paper_goalie``) gets per task the curves of every metric with the scripted policy as the
-reference (measured here by the same protocol, placements and conditions), the basis
-functions over trials beside the paper's, the final allocations, the robustness table, and
-``tables.md`` (tables only: the prose is the hand-written ``README.md`` beside it), with a
-``manifest.json`` that records the commit and whether the checkout was clean.
-
-Intervals are Student-t 95% intervals of the mean over seeds (:func:`mean_ci`). The quantile
-comes from a table (df 1-30, as printed in statistics tables) and the Cornish-Fisher expansion
-beyond (within 1e-4), rather than from SciPy, 40 MB for one number.
+Intervals are Student-t 95% intervals over seeds (:func:`mean_ci`): the quantile comes from a
+table (df 1-30) and the Cornish-Fisher expansion beyond (within 1e-4), not SciPy (40 MB).
 """
 
 from __future__ import annotations
@@ -103,11 +91,7 @@ class ReportOutputs:
 
 # ----------------------------------------------------------------------------- statistics
 def t975(df: int) -> float:
-    """The 97.5% quantile of Student's t with ``df`` degrees of freedom (two-sided 95%).
-
-    :param df: degrees of freedom, at least 1
-    :return: the table's value up to 30; beyond, the Cornish-Fisher expansion (third order)
-    """
+    """The 97.5% quantile of Student's t with ``df`` degrees of freedom (two-sided 95%)."""
     if df < 1:
         raise ValueError(f"df must be at least 1, got {df}")
     if df <= len(T975):
@@ -131,12 +115,7 @@ def mean_ci(values: Iterable[float | None]) -> tuple[float, float, int]:
 
 
 def stats_row(name: str, values: Iterable[float | None]) -> dict[str, float]:
-    """``{name, name_ci_low, name_ci_high}`` of :func:`mean_ci` (one value: the value itself).
-
-    :param name: the column prefix
-    :param values: one value per seed
-    :return: the three columns
-    """
+    """``{name, name_ci_low, name_ci_high}`` of :func:`mean_ci` (one value: the value itself)."""
     mean, half, n = mean_ci(values)
     half = 0.0 if n == 1 else half
     return {name: mean, f"{name}_ci_low": mean - half, f"{name}_ci_high": mean + half}
@@ -144,11 +123,7 @@ def stats_row(name: str, values: Iterable[float | None]) -> dict[str, float]:
 
 # ----------------------------------------------------------------------------- reading
 def read_json(path: Path) -> dict[str, Any] | None:
-    """A JSON file, or ``None`` when it is missing or broken.
-
-    :param path: the file
-    :return: the data
-    """
+    """A JSON file, or ``None`` when it is missing or broken."""
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError):
@@ -156,11 +131,7 @@ def read_json(path: Path) -> dict[str, Any] | None:
 
 
 def find_runs(folder: str | Path) -> tuple[list[RunInfo], list[dict[str, Any]]]:
-    """The completed runs of a sweep folder (or any log dir), and the cells that did not complete.
-
-    :param folder: a sweep folder (with ``sweep_summary.json``), a log dir, or a group folder
-    :return: ``(runs, failures)``; runs in the summary's order, else sorted by group and folder
-    """
+    """The completed runs of a sweep folder (or any log dir), and the cells that did not complete."""
     root = Path(folder)
     summary = read_json(root / "sweep_summary.json")
     if summary is None:
@@ -179,11 +150,7 @@ def find_runs(folder: str | Path) -> tuple[list[RunInfo], list[dict[str, Any]]]:
 
 
 def by_group(runs: Sequence[RunInfo]) -> dict[str, list[RunInfo]]:
-    """Runs by group, in the order the groups first appear.
-
-    :param runs: the runs
-    :return: group -> its runs
-    """
+    """Runs by group, in the order the groups first appear."""
     out: dict[str, list[RunInfo]] = {}
     for run in runs:
         out.setdefault(run.group, []).append(run)
@@ -191,12 +158,7 @@ def by_group(runs: Sequence[RunInfo]) -> dict[str, list[RunInfo]]:
 
 
 def eval_curve(runs: Sequence[RunInfo], rule: str) -> list[tuple[int, float, float, int]]:
-    """Mean steps to the goal against trials over a group's runs (their ``evaluations.csv``).
-
-    :param runs: the runs of one group
-    :param rule: ``greedy`` or ``stochastic``
-    :return: ``(trials, mean, 95% half-width, n runs)`` per evaluation point, in order
-    """
+    """Mean steps to the goal against trials over a group's runs (their ``evaluations.csv``)."""
     by_trials: dict[int, list[float]] = {}
     for row in (r for run in runs for r in run.evaluations() if r["rule"] == rule):
         by_trials.setdefault(row["trials"], []).append(row["mean_steps_to_goal"])
@@ -204,12 +166,7 @@ def eval_curve(runs: Sequence[RunInfo], rule: str) -> list[tuple[int, float, flo
 
 
 def read_scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
-    """One TensorBoard scalar of a run folder, read with tensorboard's ``EventAccumulator``.
-
-    :param run_dir: the run folder (its event files)
-    :param tag: e.g. ``rollout/ep_len_mean``
-    :return: ``(steps, values)``, empty when the tag is missing
-    """
+    """One TensorBoard scalar of a run folder, read with tensorboard's ``EventAccumulator``."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     kinds = ("images", "histograms", "tensors", "audio", "compressedHistograms")
@@ -224,11 +181,6 @@ def training_curve(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """A TensorBoard scalar against env steps, averaged over a group's runs (each interpolated
     onto a common grid over the steps all runs cover).
-
-    :param runs: the runs of one group
-    :param tag: the scalar
-    :param n_points: grid points
-    :return: ``(steps, mean, 95% half-width, n runs)``; empty arrays without data
     """
     series = [s for s in (read_scalars(run.run_dir, tag) for run in runs) if len(s[0])]
     if not series:
@@ -242,12 +194,7 @@ def training_curve(
 
 # ----------------------------------------------------------------------------- sweep tables
 def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
-    """One row per group: the final evaluation (``status.json``) averaged over its runs.
-
-    :param runs: the completed runs
-    :param failures: the cells that did not complete (counted per group)
-    :return: rows with the keys of :data:`TABLE_FIELDS`
-    """
+    """One row per group: the final evaluation (``status.json``) averaged over its runs."""
     groups, failed = by_group(runs), [str(f.get("group")) for f in failures]
     rows = []
     for group in dict.fromkeys([*groups, *failed]):
@@ -272,14 +219,7 @@ def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()
 
 
 def fmt(value: float | None, digits: int = 1, half: float = math.nan, scale: float = 1.0) -> str:
-    """A number for a table: ``–`` for none or NaN, ``m ± h`` with an interval.
-
-    :param value: the value
-    :param digits: decimals
-    :param half: the interval's half-width (NaN: none)
-    :param scale: multiply first (100 for percentages)
-    :return: the text
-    """
+    """A number for a table: ``–`` for none or NaN, ``m ± h`` with an interval."""
     if value is None or math.isnan(value):
         return "–"
     text = f"{value * scale:.{digits}f}"
@@ -287,12 +227,7 @@ def fmt(value: float | None, digits: int = 1, half: float = math.nan, scale: flo
 
 
 def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, Any]] = ()) -> str:
-    """The final-metrics table as markdown (± is the 95% confidence interval over seeds).
-
-    :param rows: from :func:`final_table`
-    :param failures: cells that did not complete, listed below the table
-    :return: markdown text
-    """
+    """The final-metrics table as markdown (± is the 95% confidence interval over seeds)."""
     header = "| group | algo | runs | trials | steps to goal, greedy | success | steps to goal, stochastic "
     lines = [header + "| success | basis functions | wall time (s) |", "|" + " --- |" * 3 + " ---: |" * 7]
     for r in rows:
@@ -347,14 +282,7 @@ class Panel:
 
 
 def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | None = None) -> Path:
-    """Draw panels of mean curves with 95% bands into one PNG, with one legend below.
-
-    :param panels: the panels, row by row
-    :param path: the PNG
-    :param title: the figure's title
-    :param ncols: panels per row (default: all in one row)
-    :return: ``path``
-    """
+    """Draw panels of mean curves with 95% bands into one PNG, with one legend below."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -396,14 +324,7 @@ def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | No
 def plot_curves(
     runs: Sequence[RunInfo], path: Path, rules: Sequence[str] | None = None, title: str = ""
 ) -> Path:
-    """The learning curves of every group: one panel per rule, plus TensorBoard's training curve.
-
-    :param runs: the completed runs
-    :param path: the PNG to write
-    :param rules: the rules to draw (default: those found in ``evaluations.csv``)
-    :param title: the figure's title
-    :return: ``path``
-    """
+    """The learning curves of every group: one panel per rule, plus TensorBoard's training curve."""
     groups = by_group(runs)
     found = list(dict.fromkeys(r["rule"] for run in runs for r in run.evaluations()))
     panels = []
@@ -450,11 +371,7 @@ def report_sweep(
 
 
 def emit(lines: list[str], output: Path | None) -> None:
-    """Print a markdown report (a benchmark's) and, when ``output`` is given, write it there.
-
-    :param lines: the markdown lines
-    :param output: a file path (parents created), or ``None`` to only print
-    """
+    """Print a markdown report (a benchmark's) and, when ``output`` is given, write it there."""
     print("\n".join(lines))
     if output is not None:
         output.parent.mkdir(parents=True, exist_ok=True)
@@ -464,17 +381,7 @@ def emit(lines: list[str], output: Path | None) -> None:
 # ----------------------------------------------------------------------------- the paper
 @dataclass(frozen=True)
 class PaperTask:
-    """What the paper's report knows of a task (by env id in :data:`PAPER_TASKS`).
-
-    :param name: ``ball`` or ``goalie`` (the files' prefix)
-    :param title: a heading
-    :param scripted: the hand-written reference policy (:mod:`eqsb3_envs.scripted`)
-    :param action_names: names of the actions
-    :param axis_labels: names of the observation axes
-    :param metrics: ``(metric, label, scale)`` of the curves; the first is the headline
-    :param basis_points: trial counts of the basis-function table
-    :param paper_basis: the paper's basis counts (its Fig. 2), trials -> count
-    """
+    """What the paper's report knows of a task (by env id in :data:`PAPER_TASKS`)."""
 
     name: str
     title: str
@@ -549,24 +456,12 @@ def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, 
 
 
 def metric_range(metric: str, limit: float) -> tuple[float, float]:
-    """A metric's range, to which the intervals of tables and plots are clipped (the CSVs keep them).
-
-    :param metric: its name
-    :param limit: the time limit
-    :return: ``(low, high)``
-    """
+    """A metric's range, to which the intervals of tables and plots are clipped (the CSVs keep them)."""
     return (0.0, 1.0) if metric in ("success_rate", "save_rate", "between_fraction") else (0.0, float(limit))
 
 
 def fmt_ci(row: dict[str, Any] | None, metric: str, limit: float, scale: float = 1.0) -> str:
-    """``mean [low, high]`` of a row of :func:`stats_row` columns, clipped to the metric's range.
-
-    :param row: the row (``None``: ``-``)
-    :param metric: the metric
-    :param limit: the time limit
-    :param scale: multiply first
-    :return: the text
-    """
+    """``mean [low, high]`` of a row of :func:`stats_row` columns, clipped to the metric's range."""
     if row is None or math.isnan(row.get(metric, math.nan)):
         return "-"
     low, high = metric_range(metric, limit)
@@ -577,9 +472,6 @@ def fmt_ci(row: dict[str, Any] | None, metric: str, limit: float, scale: float =
 def read_basis(run_dir: Path) -> dict[int, int]:
     """``eq/n_basis`` after each trial, from ``progress.csv`` (SB3's CSV logger writes a row per
     episode with ``log_interval: 1``, with ``time/episodes``).
-
-    :param run_dir: the run folder
-    :return: trials -> basis functions (empty for runs without EQ)
     """
     path, out = run_dir / "progress.csv", {}
     if path.is_file():
@@ -591,13 +483,7 @@ def read_basis(run_dir: Path) -> dict[int, int]:
 
 
 def basis_at(per_trial: dict[int, int], trials: int, initial: int | None) -> float:
-    """Basis functions after ``trials`` trials: the last record at or before it.
-
-    :param per_trial: from :func:`read_basis`
-    :param trials: the trial count
-    :param initial: the count before training (``None``: not EQ)
-    :return: the count (NaN when not EQ)
-    """
+    """Basis functions after ``trials`` trials: the last record at or before it."""
     known = [t for t in per_trial if t <= trials]
     return math.nan if initial is None else float(per_trial[max(known)] if known else initial)
 
@@ -639,13 +525,7 @@ def _stats(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
 
 
 def paper_curves(task: PaperTask, groups: list[PaperGroup], limit: int) -> list[dict[str, Any]]:
-    """Mean and CI over seeds of every metric and ``n_basis``, per group, rule and evaluation point.
-
-    :param task: the task
-    :param groups: the groups
-    :param limit: the time limit
-    :return: the rows of ``<task>_curves.csv``
-    """
+    """Mean and CI over seeds of every metric and ``n_basis``, per group, rule and evaluation point."""
     per: dict[tuple[str, str, int], list[dict[str, float]]] = {}
     for g in groups:
         for run, basis in zip(g.runs, g.basis, strict=True):
@@ -662,12 +542,7 @@ def _order(groups: list[PaperGroup]) -> Callable[[Any], Any]:
 
 
 def paper_basis(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any]]:
-    """Basis functions after every trial (mean, CI, min, max over seeds) beside the paper's.
-
-    :param task: the task
-    :param groups: the groups
-    :return: the rows of ``<task>_basis.csv`` (EQ groups only)
-    """
+    """Basis functions after every trial (mean, CI, min, max over seeds) beside the paper's."""
     rows = []
     for g in (g for g in groups if g.initial is not None):
         for trials in range(max(max(b, default=0) for b in g.basis) + 1):
@@ -678,12 +553,7 @@ def paper_basis(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any
 
 
 def paper_allocations(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any]]:
-    """The final basis functions of every EQ seed: centre, width and greedy action, by centre.
-
-    :param task: the task
-    :param groups: the groups
-    :return: the rows of ``<task>_allocation.csv``
-    """
+    """The final basis functions of every EQ seed: centre, width and greedy action, by centre."""
     rows = []
     for g in groups:
         for run, policy in zip(g.runs, g.policies, strict=False):
@@ -705,10 +575,6 @@ def paper_allocations(task: PaperTask, groups: list[PaperGroup]) -> list[dict[st
 def representative(task: PaperTask, g: PaperGroup) -> int:
     """A representative seed of a group: the most common final count; among those, the final
     headline metric (Boltzmann rule) closest to their median.
-
-    :param task: the task
-    :param g: an EQ group
-    :return: the index of its run
     """
     counts = [p.n_basis for p in g.policies]
     mode = max(set(counts), key=lambda v: (counts.count(v), -v))
@@ -721,11 +587,6 @@ def representative(task: PaperTask, g: PaperGroup) -> int:
 def paper_robustness(task: PaperTask, groups: list[PaperGroup], limit: int) -> list[dict[str, Any]]:
     """The final models in every robustness condition (``robustness.csv`` of each run): mean and CI
     over seeds of each metric and of its paired change from the same seed's nominal env (``delta_*``).
-
-    :param task: the task
-    :param groups: the groups
-    :param limit: the time limit
-    :return: the rows of ``robustness.csv`` for this task
     """
     per: dict[tuple[str, str, str], list[dict[str, float]]] = {}
     for g in groups:
@@ -922,8 +783,6 @@ def read_paper_sweep(folder: str | Path) -> tuple[PaperTables, list[dict[str, An
     The scripted policy is measured here, by :func:`eqsb3.evaluation.evaluate_conditions` with
     the runs' own evaluation settings: the same protocol, placements and conditions.
 
-    :param folder: the sweep folder (``paper_ball`` or ``paper_goalie``)
-    :return: the tables, and the cells that did not complete
     :raises FileNotFoundError: when it has no completed run
     :raises ValueError: when its env is not one of the paper's tasks
     """
@@ -1018,10 +877,6 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
 def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
     """Bars of each task's headline metric per condition and group, one panel per rule, with
     95% whiskers clipped to the metric's range.
-
-    :param rows: the rows of ``robustness.csv`` (:func:`paper_robustness`)
-    :param path: the PNG
-    :return: ``path``
     """
     import matplotlib.pyplot as plt
 
@@ -1064,11 +919,7 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
 
 # ----------------------------------------------------------------------------- provenance
 def git_state(where: Path | None = None) -> tuple[str, bool]:
-    """The checkout's commit and whether it has uncommitted changes (read-only).
-
-    :param where: a folder inside the checkout (default: this package's)
-    :return: ``(commit, dirty)``; ``("unknown", False)`` outside a git checkout
-    """
+    """The checkout's commit and whether it has uncommitted changes (read-only)."""
     cwd = where or Path(__file__).resolve().parent
     try:
         run = [
@@ -1081,13 +932,7 @@ def git_state(where: Path | None = None) -> tuple[str, bool]:
 
 
 def manifest(command: str, started: float, **extra: Any) -> dict[str, Any]:
-    """What a results page was made from: the command, commit, clean or not, versions, time.
-
-    :param command: the command line
-    :param started: its start (``time.time()``)
-    :param extra: more fields
-    :return: the manifest
-    """
+    """What a results page was made from: the command, commit, clean or not, versions, time."""
     import stable_baselines3
     import torch
 
@@ -1110,10 +955,7 @@ def manifest(command: str, started: float, **extra: Any) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- CLI
 def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser of ``python -m eqsb3.report``.
-
-    :return: the parser
-    """
+    """The command-line parser of ``python -m eqsb3.report``."""
     parser = argparse.ArgumentParser(
         prog=PROG,
         usage="python -m eqsb3.report FOLDER [FOLDER ...] [--out DIR] [--rule greedy|stochastic] [--paper]",
@@ -1131,11 +973,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m eqsb3.report``.
-
-    :param argv: command-line arguments
-    :return: 0, or 2 when a folder is missing or holds no completed run
-    """
+    """Entry point of ``python -m eqsb3.report``."""
     args = build_parser().parse_args(argv)
     started = time.time()
     for folder in args.folders:

@@ -34,11 +34,7 @@ UNKNOWN_KEY_HINTS: dict[type, str] = {}
 
 
 class ConfigError(ValueError):
-    """A config problem, reported as one line ``<key>: <what was expected, what was found>``.
-
-    :param key: the dotted key (or the command-line option) at fault
-    :param message: what was expected and what was found
-    """
+    """A config problem, reported as one line ``<key>: <what was expected, what was found>``."""
 
     def __init__(self, key: str, message: str) -> None:
         super().__init__(f"{key}: {message}")
@@ -48,11 +44,7 @@ class ConfigError(ValueError):
 
 # ----------------------------------------------------------------------------- words
 def describe_type(tp: Any) -> str:
-    """A reader's name for a type hint ("an integer", "one of 'a', 'b'", ...).
-
-    :param tp: a type hint of the schema
-    :return: the text
-    """
+    """A reader's name for a type hint ("an integer", "one of 'a', 'b'", ...)."""
     origin = get_origin(tp)
     if tp is Any:
         return "any value"
@@ -75,11 +67,7 @@ def describe_type(tp: Any) -> str:
 
 
 def describe_value(value: Any) -> str:
-    """A short rendering of a found value with its YAML type.
-
-    :param value: a value parsed from YAML
-    :return: e.g. ``'many' (string)``
-    """
+    """A short rendering of a found value with its YAML type."""
     if value is None:
         return "null"
     kind = {bool: "boolean", int: "integer", float: "number", str: "string", list: "list", dict: "mapping"}
@@ -88,22 +76,13 @@ def describe_value(value: Any) -> str:
 
 
 def suggest(word: str, choices: Sequence[str]) -> str:
-    """`` (did you mean 'x'?)`` for the closest choice, or an empty string.
-
-    :param word: what was written
-    :param choices: what is known
-    :return: the hint
-    """
+    """`` (did you mean 'x'?)`` for the closest choice, or an empty string."""
     match = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return f" (did you mean {match[0]!r}?)" if match else ""
 
 
 def one_line(exc: BaseException) -> str:
-    """An exception as one short line.
-
-    :param exc: the exception
-    :return: its text, whitespace collapsed, at most 200 characters
-    """
+    """An exception as one short line."""
     text = " ".join(str(exc).split()) or type(exc).__name__
     return text if len(text) <= 200 else text[:197] + "..."
 
@@ -188,9 +167,6 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
 def check_positive(key: str, value: int | None, allow_none: bool = True) -> None:
     """A count must be a positive integer (or null where ``allow_none``).
 
-    :param key: the dotted key
-    :param value: the value
-    :param allow_none: accept ``None``
     :raises ConfigError: otherwise
     """
     if value is None and allow_none:
@@ -202,8 +178,6 @@ def check_positive(key: str, value: int | None, allow_none: bool = True) -> None
 def check_folder_name(key: str, name: str | None) -> None:
     """A name that becomes a folder: non-empty, no ``/``, not ``.`` or ``..``.
 
-    :param key: the dotted key
-    :param name: the value
     :raises ConfigError: otherwise
     """
     if not name or "/" in name or name in {".", ".."}:
@@ -213,8 +187,6 @@ def check_folder_name(key: str, name: str | None) -> None:
 def check_seeds(key: str, seeds: Sequence[int]) -> None:
     """Seeds: a non-empty list of distinct non-negative integers.
 
-    :param key: the dotted key
-    :param seeds: the value
     :raises ConfigError: otherwise
     """
     if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
@@ -225,9 +197,6 @@ def check_seeds(key: str, seeds: Sequence[int]) -> None:
 def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
     """Read a YAML mapping.
 
-    :param path: the file
-    :param key: what to name in an error
-    :return: the mapping (``{}`` for an empty file)
     :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
     """
     try:
@@ -261,12 +230,7 @@ YamlDumper.add_representer(list, _represent_list)
 
 
 def dump_yaml(data: dict[str, Any], header: str = "") -> str:
-    """Plain data as YAML text (keys in order), with comment lines first.
-
-    :param data: nested dicts and lists
-    :param header: comment lines (without ``#``)
-    :return: the text
-    """
+    """Plain data as YAML text (keys in order), with comment lines first."""
     lines = "".join(f"# {line}\n" for line in header.splitlines())
     return lines + yaml.dump(data, Dumper=YamlDumper, sort_keys=False, default_flow_style=False, width=100)
 
@@ -274,8 +238,6 @@ def dump_yaml(data: dict[str, Any], header: str = "") -> str:
 def parse_override(text: str) -> tuple[str, Any]:
     """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML).
 
-    :param text: the option's argument
-    :return: ``(dotted key, value)``
     :raises ConfigError: on a missing ``=``, an empty key part, or a value that is not YAML
     """
     key, sep, raw = text.partition("=")
@@ -294,9 +256,6 @@ def parse_override(text: str) -> tuple[str, Any]:
 def format_override(key: str, value: Any) -> str:
     """A ``KEY=VALUE`` override (as the trainer's ``--set``) that parses back to ``value``.
 
-    :param key: a dotted key
-    :param value: a YAML-representable value
-    :return: the override text
     :raises ConfigError: when the value does not survive the round trip (e.g. a multi-line string)
     """
     try:

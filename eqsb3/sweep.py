@@ -24,29 +24,16 @@ A sweep config is a YAML mapping (every key but ``configs`` is optional)::
     plot: true            # draw learning curves and the final-metrics table at the end
 
 A *cell* is one base config with one combination of env and grid values, run for one seed:
-an ordinary :func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/<algo>_seed<N>_<time>/``,
-so a sweep opens in TensorBoard like single runs do. The sweep folder also holds
-``sweep.yaml`` (the sweep as run), ``sweep_summary.csv`` / ``.json`` (one row per cell:
-status, run folder, final metrics, error) and the report of :mod:`eqsb3.report`. A cell's
-*group* is its config's label followed by the values that vary across the sweep
-(``ball_eq,threshold=0.1``; a short hash is added if two groups would share a name).
-Overrides apply in this order: the base file, the sweep's ``set``, the entry's ``set``, the
-env, the grid values, ``overrides`` (and ``--set``); the progress bar is off in cells.
-
-**Resume**: re-running a sweep into the same folder skips every cell with a completed run of
-exactly the cell's resolved config; the others run again in new run folders. **Failures**
-stay in their cell (an exception, or a worker process killed by the OS: each cell runs in a
-process of its own), and the other cells finish. Ctrl-C (or SIGTERM) lets the running cells
-save their models and exits with 130. One sweep at a time runs in a folder (``.sweep.lock``).
-
-**Backends**: ``local`` (default) runs ``--max-concurrent`` worker processes (default: the
-cores; ``forkserver`` where it exists, else ``spawn``; one torch thread each); ``ray`` submits
-each cell as a Ray task (one CPU) to a new local instance, or with ``--address`` to a cluster
-(``auto``, ``HOST:PORT``, ``ray://HOST:10001``), whose nodes need eqsb3 and a shared log dir.
-
-Config errors are one line on stderr naming the key (``eqsb3.sweep: error: <key>: ...``),
-exit status 2, before anything runs. Exit status 0: every cell completed; 1: some failed;
-130: interrupted.
+an ordinary :func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/``, where the group is the
+label followed by the values that vary (``ball_eq,threshold=0.1``). Overrides apply in this
+order: the base file, the sweep's ``set``, the entry's ``set``, the env, the grid values,
+``overrides``. The sweep folder gets ``sweep.yaml``, ``sweep_summary.csv`` / ``.json`` and the
+report of :mod:`eqsb3.report`. Re-running resumes (cells with a completed run of exactly their
+resolved config are skipped); a failed or killed cell fails alone; Ctrl-C saves the running
+cells' models (exit 130); one sweep at a time holds a folder. Backends: ``local`` (a worker
+process per cell, ``--max-concurrent`` at once) or ``ray`` (a Ray task per cell, ``--address``
+to join a cluster whose nodes share the log dir). Config errors: one line naming the key,
+exit 2, before anything runs; exit 1 when some cell failed.
 """
 
 from __future__ import annotations
@@ -110,13 +97,7 @@ TRAINING_KEYS = ("env", "algo", "budget", "callbacks", "logging", "resume")
 # ----------------------------------------------------------------------------- schema
 @dataclass
 class SweepEntry:
-    """One base training config of a sweep.
-
-    :param config: a shipped config's name or a YAML path
-    :param label: the name of its cell groups (default: the config's own ``name``)
-    :param set: overrides of this config's cells (dotted key -> value)
-    :param grid: a grid of this config's cells only (dotted key -> list of values)
-    """
+    """One base training config of a sweep."""
 
     config: str = ""
     label: str | None = None
@@ -126,12 +107,7 @@ class SweepEntry:
 
 @dataclass
 class EnvChoice:
-    """One value of the env axis.
-
-    :param id: sets ``env.id`` (``None``: the base config's env)
-    :param kwargs: each sets ``env.kwargs.<key>`` (merged into the base config's kwargs)
-    :param label: its part of the group name (default: the id's last part and the kwargs)
-    """
+    """One value of the env axis."""
 
     id: str | None = None
     kwargs: dict[str, Any] = field(default_factory=dict)
@@ -154,16 +130,7 @@ class SweepConfig:
 
 @dataclass
 class Cell:
-    """One trainer run of a sweep.
-
-    :param key: its identity, ``<group>/seed<N>``
-    :param group: the trainer's ``name`` of the run, i.e. its folder under the sweep folder
-    :param label: the base config's label
-    :param source: the base config as written in the sweep config
-    :param overrides: the overrides that vary across the sweep (env and grid), ``KEY=VALUE``
-    :param seed: the seed
-    :param config: the resolved and checked training config, as plain data (seeds ``[seed]``)
-    """
+    """One trainer run of a sweep."""
 
     key: str
     group: str
@@ -210,9 +177,6 @@ class SweepResult:
 def mapping_overrides(mapping: dict[str, Any], where: str) -> list[str]:
     """``KEY=VALUE`` strings of a ``set`` mapping, with its keys checked.
 
-    :param mapping: dotted key -> value
-    :param where: the mapping's own key, for errors
-    :return: the overrides
     :raises ConfigError: on an empty key part or a value that does not fit on one line
     """
     for key in mapping:
@@ -236,8 +200,6 @@ def _check_grid(grid: dict[str, Any], where: str) -> None:
 def check_label(key: str, label: str | None) -> None:
     """A group label (``None`` or a name without ``/``).
 
-    :param key: its dotted key
-    :param label: the label
     :raises ConfigError: otherwise
     """
     if label is not None and (not label or "/" in label):
@@ -247,9 +209,6 @@ def check_label(key: str, label: str | None) -> None:
 def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     """Check the structure of a sweep config (not the cells: see :func:`plan_sweep`).
 
-    :param data: the mapping parsed from YAML (a config or env may be given as a string)
-    :param name: the name to use when ``data`` has none (the sweep file's stem)
-    :return: the sweep config
     :raises ConfigError: on an unknown key, a wrong type or a value out of range
     """
     if not isinstance(data, dict):
@@ -293,15 +252,18 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     return spec
 
 
-def _resolve_entry(entry: SweepEntry, index: int, base_dir: Path | None) -> Path:
-    """The YAML file of a sweep entry: a path (from the cwd, else the sweep file's folder) or a name."""
-    candidate = Path(entry.config)
-    if not candidate.is_file() and base_dir is not None and (base_dir / candidate).is_file():
-        return (base_dir / candidate).resolve()
+def resolve_config(text: str, key: str, base_dir: Path | None = None) -> Path:
+    """The YAML file a config key names: a path (from the cwd, else from ``base_dir``: the
+    sweep or tune file's folder) or a shipped config's name.
+
+    :raises ConfigError: when there is no such file or shipped config
+    """
+    if not Path(text).is_file() and base_dir is not None and (base_dir / text).is_file():
+        return (base_dir / text).resolve()
     try:
-        return find_config(entry.config).resolve()
+        return find_config(text).resolve()
     except ConfigError as exc:
-        raise ConfigError(f"configs[{index}].config", exc.message) from None
+        raise ConfigError(key, exc.message) from None
 
 
 def _short(value: Any) -> str:
@@ -334,18 +296,15 @@ class _Piece:
 def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True) -> SweepPlan:
     """Expand a sweep config into its cells, and validate every cell like the trainer does.
 
-    :param spec: a structurally valid sweep config (:func:`parse_sweep`)
-    :param source: the sweep file (relative config paths are also tried from its folder)
-    :param check: run :func:`~eqsb3.config.check_config` on every cell (env ids, algorithms,
-        their kwargs); structure and types are always checked
-    :return: the plan
     :raises ConfigError: on the first problem, naming the key and the cell
     """
     common = mapping_overrides(spec.set, "set")
     envs: list[EnvChoice | None] = list(spec.envs) if spec.envs else [None]
     pieces: list[_Piece] = []
     for i, entry in enumerate(spec.configs):
-        path = _resolve_entry(entry, i, source.parent if source is not None else None)
+        path = resolve_config(
+            entry.config, f"configs[{i}].config", source.parent if source is not None else None
+        )
         data = read_yaml(path, key=f"configs[{i}].config")
         try:
             own_name = from_dict(copy.deepcopy(data), name=path.stem).name
@@ -420,12 +379,6 @@ def sweep_from_dict(
 ) -> SweepPlan:
     """Build and validate a sweep from plain data (what a sweep YAML file holds).
 
-    :param data: the sweep config mapping
-    :param name: the name when ``data`` has none
-    :param overrides: ``--set`` overrides of every cell (appended to ``overrides``)
-    :param check: also check every cell against the registry (:func:`~eqsb3.config.check_config`)
-    :param source: the sweep file it was read from
-    :return: the plan
     :raises ConfigError: on any problem (one line naming the key)
     """
     existing = data.get("overrides")
@@ -465,13 +418,7 @@ def load_sweep(
 
 # ----------------------------------------------------------------------------- one cell
 def run_dirs_of(log_dir: Path, group: str, seed: int) -> list[Path]:
-    """The run folders of a group and seed, oldest first (by the trainer's timestamp, then its suffix).
-
-    :param log_dir: the sweep folder
-    :param group: the group
-    :param seed: the seed
-    :return: the folders
-    """
+    """The run folders of a group and seed, oldest first (by the trainer's timestamp, then its suffix)."""
     found = []
     for p in (log_dir / group).iterdir() if (log_dir / group).is_dir() else ():
         match = re.fullmatch(rf"[^/]+_seed{seed}_(\d{{8}}-\d{{6}})(?:-(\d+))?", p.name)
@@ -481,11 +428,7 @@ def run_dirs_of(log_dir: Path, group: str, seed: int) -> list[Path]:
 
 
 def record_from_run(run_dir: Path) -> dict[str, Any]:
-    """The metrics columns of a summary row, from a run folder's ``status.json``.
-
-    :param run_dir: the run folder
-    :return: ``status``, ``run_dir`` and :data:`METRIC_FIELDS`
-    """
+    """The metrics columns of a summary row, from a run folder's ``status.json``."""
     status = read_json(run_dir / "status.json") or {}
     final = status.get("final_evaluation") or {}
     out = {k: status.get(k) for k in ("timesteps", "trials", "n_basis", "wall_time_s")}
@@ -498,14 +441,7 @@ def record_from_run(run_dir: Path) -> dict[str, Any]:
 
 
 def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, Any]:
-    """Run one cell: an ordinary trainer run of a resolved config, in a worker process.
-
-    :param config_data: the cell's resolved config as plain data (:attr:`Cell.config`)
-    :param seed: its seed
-    :param log_dir: the sweep folder (the run folder goes into ``<log_dir>/<name>/``)
-    :return: the summary columns of the cell (:func:`record_from_run`) plus ``host``, and
-        ``error`` / ``traceback`` when it failed
-    """
+    """Run one cell: an ordinary trainer run of a resolved config, in a worker process."""
     from eqsb3.train import run
 
     log_path, host = Path(log_dir), socket.gethostname()
@@ -549,12 +485,7 @@ class Outcome:
 
 
 def call_job(fn: Callable[..., Any], args: tuple[Any, ...]) -> Outcome:
-    """Run a job in a worker, with Ctrl-C enabled for its duration, and catch what it raises.
-
-    :param fn: the function
-    :param args: its arguments
-    :return: the outcome
-    """
+    """Run a job in a worker, with Ctrl-C enabled for its duration, and catch what it raises."""
     previous: Any = None
     with contextlib.suppress(ValueError):  # not in the main thread: leave signals alone
         previous = signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -590,59 +521,82 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+def drive(
+    jobs: Iterable[Job],
+    on_done: Callable[[Job, Outcome], None],
+    limit: int | None,
+    submit: Callable[[Job], Any],
+    wait: Callable[[list[Any]], Iterable[Any]],
+    settle: Callable[[Any], Outcome],
+    interrupt: Callable[[list[Any]], None],
+) -> bool:
+    """The loop of every backend: keep up to ``limit`` jobs running, taking the next job from
+    ``jobs`` only when one is free (a generator may decide it from the outcomes so far), and
+    report each outcome; on Ctrl-C, ask the running jobs to stop once and wait for them.
+    """
+    source, running, interrupted = iter(jobs), {}, False
+    while True:
+        while not interrupted and (limit is None or len(running) < limit) and (job := next(source, None)):
+            running[submit(job)] = job
+        if not running:
+            return interrupted
+        try:
+            done = wait(list(running))
+        except KeyboardInterrupt:
+            if not interrupted:  # a second Ctrl-C just waits on
+                interrupt(list(running))
+            interrupted = True
+            continue
+        for handle in done:
+            on_done(running.pop(handle), settle(handle))
+
+
 def run_local(
     jobs: Iterable[Job], on_done: Callable[[Job, Outcome], None], max_workers: int | None = None
 ) -> bool:
-    """Run jobs in worker processes, each job in a process of its own (a
+    """Run jobs in worker processes, each in a process of its own (a
     :class:`concurrent.futures.ProcessPoolExecutor` of one), so that a worker killed by the OS
-    fails its own job only; call ``on_done`` here as each one ends.
+    fails its own job only (see :func:`drive`).
 
-    ``jobs`` is consumed lazily, one job per free worker (a generator may decide the next job
-    from the outcomes so far).
-
-    :param jobs: the jobs
-    :param on_done: called with each job and its outcome
+    :param jobs: the jobs (consumed lazily)
+    :param on_done: called here with each job and its outcome
     :param max_workers: jobs running at once (default: the cores)
-    :return: True when Ctrl-C interrupted the run (running jobs were asked to stop and waited
-        for; ``jobs`` is left unconsumed)
+    :return: True when Ctrl-C interrupted the run
     """
-    limit = max_workers or default_workers()
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["eqsb3.train"])  # workers start fast
     else:
         ctx = multiprocessing.get_context("spawn")
-    source = iter(jobs)
-    running: dict[concurrent.futures.Future[Outcome], tuple[Job, concurrent.futures.ProcessPoolExecutor]] = {}
-    interrupted = False
+    pools: dict[concurrent.futures.Future[Outcome], concurrent.futures.ProcessPoolExecutor] = {}
+
+    def submit(job: Job) -> concurrent.futures.Future[Outcome]:
+        pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_worker)
+        future = pool.submit(call_job, job.fn, job.args)
+        pools[future] = pool
+        return future
+
+    def settle(future: concurrent.futures.Future[Outcome]) -> Outcome:
+        pools.pop(future).shutdown(wait=False)
+        try:
+            return future.result()
+        except concurrent.futures.process.BrokenProcessPool:
+            return Outcome("failed", error="the worker process died (killed, or out of memory?)")
+        except Exception as exc:  # e.g. an argument that does not pickle
+            return Outcome("failed", error=one_line(exc), traceback=traceback.format_exc())
+
+    def interrupt(_: list[Any]) -> None:
+        for child in multiprocessing.active_children():  # they sit in their own process groups
+            with contextlib.suppress(OSError, TypeError):
+                os.kill(child.pid, signal.SIGINT)  # type: ignore[arg-type]
+
+    def wait(futures: list[Any]) -> Iterable[Any]:
+        return concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED)[0]
+
     try:
-        while True:
-            while not interrupted and len(running) < limit and (job := next(source, None)) is not None:
-                pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_worker)
-                running[pool.submit(call_job, job.fn, job.args)] = (job, pool)
-            if not running:
-                return interrupted
-            try:
-                done, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
-            except KeyboardInterrupt:
-                if not interrupted:  # a second Ctrl-C just waits on
-                    for child in multiprocessing.active_children():  # they sit in their own groups
-                        with contextlib.suppress(OSError, TypeError):
-                            os.kill(child.pid, signal.SIGINT)  # type: ignore[arg-type]
-                interrupted = True
-                continue
-            for future in done:
-                job, pool = running.pop(future)
-                pool.shutdown(wait=False)
-                try:
-                    outcome = future.result()
-                except concurrent.futures.process.BrokenProcessPool:
-                    outcome = Outcome("failed", error="the worker process died (killed, or out of memory?)")
-                except Exception as exc:  # e.g. an argument that does not pickle
-                    outcome = Outcome("failed", error=one_line(exc), traceback=traceback.format_exc())
-                on_done(job, outcome)
+        return drive(jobs, on_done, max_workers or default_workers(), submit, wait, settle, interrupt)
     finally:
-        for _, pool in running.values():
+        for pool in pools.values():
             pool.shutdown(wait=True)
 
 
@@ -651,10 +605,6 @@ def check_backend(
 ) -> None:
     """Check the options of a many-runs tool (``--backend``, ``--address``, ``--max-concurrent``).
 
-    :param backend: the backend asked for
-    :param address: a Ray cluster address, or ``None``
-    :param max_concurrent: runs at once, or ``None`` (the cores)
-    :param choices: the tool's backends
     :raises ConfigError: on a bad combination, or Ray asked for and missing
     """
     if backend not in choices:
@@ -693,7 +643,6 @@ def add_backend_options(parser: argparse.ArgumentParser, choices: Sequence[str],
 def import_ray() -> Any:
     """Import Ray, or fail with the install hint.
 
-    :return: the ``ray`` module
     :raises ConfigError: (key ``--backend``) when Ray is not installed
     """
     try:
@@ -710,10 +659,6 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
     """Ray, initialized for the duration: reuses a running ``ray.init``; else starts a local
     instance (``address`` ``None``, ``num_cpus`` CPUs) or joins the cluster at ``address``
     (``auto``, ``HOST:PORT``, ``ray://HOST:PORT``), and shuts it down after.
-
-    :param address: the cluster, or ``None``
-    :param num_cpus: CPUs of a new local instance (default: the cores)
-    :return: the ``ray`` module
     """
     ray = import_ray()
     if ray.is_initialized():
@@ -740,55 +685,44 @@ def run_ray(
     address: str | None = None,
     max_concurrent: int | None = None,
 ) -> bool:
-    """Run jobs as Ray tasks (one CPU each); call ``on_done`` here as each one ends.
+    """Run jobs as Ray tasks, one CPU each (see :func:`drive`).
 
-    :param jobs: the jobs (consumed lazily, up to ``max_concurrent`` at a time)
-    :param on_done: called with each job and its outcome
+    :param jobs: the jobs (consumed lazily)
+    :param on_done: called here with each job and its outcome
     :param address: see :func:`ray_session`
     :param max_concurrent: tasks in flight (default: a new local instance's cores; on a
         cluster, as many as it schedules)
-    :return: True when Ctrl-C interrupted the run (``jobs`` is left unconsumed)
+    :return: True when Ctrl-C interrupted the run (the tasks get a KeyboardInterrupt: the runs
+        save and stop)
     """
     limit = max_concurrent or (None if address is not None else default_workers())
     with ray_session(address, num_cpus=limit) as ray:
         task = ray.remote(num_cpus=1, max_retries=0)(call_job)
-        source = iter(jobs)
-        in_flight: dict[Any, Job] = {}
-        interrupted = False
-        while True:
-            while (
-                not interrupted and (limit is None or len(in_flight) < limit) and (job := next(source, None))
-            ):
-                in_flight[task.remote(job.fn, job.args)] = job
-            if not in_flight:
-                return interrupted
+
+        def settle(ref: Any) -> Outcome:
             try:
-                ready, _ = ray.wait(list(in_flight), num_returns=1)
-            except KeyboardInterrupt:
-                interrupted = True
-                for ref in in_flight:
-                    with contextlib.suppress(Exception):
-                        ray.cancel(ref)  # KeyboardInterrupt in the task: the run saves and stops
-                continue
-            for ref in ready:
-                job = in_flight.pop(ref)
-                try:
-                    outcome = ray.get(ref)
-                except ray.exceptions.TaskCancelledError:
-                    outcome = Outcome("interrupted", error="interrupted")
-                except ray.exceptions.RayError as exc:
-                    outcome = Outcome("failed", error=f"the Ray task failed: {one_line(exc)}")
-                on_done(job, outcome)
+                return ray.get(ref)
+            except ray.exceptions.TaskCancelledError:
+                return Outcome("interrupted", error="interrupted")
+            except ray.exceptions.RayError as exc:
+                return Outcome("failed", error=f"the Ray task failed: {one_line(exc)}")
+
+        def interrupt(refs: list[Any]) -> None:
+            for ref in refs:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref)
+
+        def submit(job: Job) -> Any:
+            return task.remote(job.fn, job.args)
+
+        return drive(
+            jobs, on_done, limit, submit, lambda refs: ray.wait(refs, num_returns=1)[0], settle, interrupt
+        )
 
 
 # ----------------------------------------------------------------------------- the sweep
 def find_completed(sweep_dir: Path, cell: Cell) -> Path | None:
-    """The newest completed run of the cell already in the sweep folder, for resume.
-
-    :param sweep_dir: the sweep folder
-    :param cell: the cell
-    :return: its run folder, or ``None``
-    """
+    """The newest completed run of the cell already in the sweep folder, for resume."""
     for run_dir in reversed(run_dirs_of(sweep_dir, cell.group, cell.seed)):
         status = read_json(run_dir / "status.json")
         if not status or status.get("status") != "completed" or status.get("seed") != cell.seed:
@@ -802,12 +736,7 @@ def find_completed(sweep_dir: Path, cell: Cell) -> Path | None:
 
 
 def relative_rows(records: Sequence[dict[str, Any]], sweep_dir: Path) -> list[dict[str, Any]]:
-    """Summary rows with ``run_dir`` relative to the sweep folder (where it is inside it).
-
-    :param records: the rows
-    :param sweep_dir: the sweep folder
-    :return: new rows
-    """
+    """Summary rows with ``run_dir`` relative to the sweep folder (where it is inside it)."""
     rows = []
     for record in records:
         run_dir = record.get("run_dir")
@@ -820,13 +749,7 @@ def relative_rows(records: Sequence[dict[str, Any]], sweep_dir: Path) -> list[di
 def write_summary(
     sweep_dir: Path, plan: SweepPlan, records: Sequence[dict[str, Any]], info: dict[str, Any]
 ) -> None:
-    """Write ``sweep_summary.csv`` and ``sweep_summary.json`` (atomically).
-
-    :param sweep_dir: the sweep folder
-    :param plan: the sweep
-    :param records: one row per cell (``run_dir`` absolute or relative to the sweep folder)
-    :param info: sweep-level fields of the JSON (backend, times, ...)
-    """
+    """Write ``sweep_summary.csv`` and ``sweep_summary.json`` (atomically)."""
     rows = relative_rows(records, sweep_dir)
     write_csv(
         sweep_dir / "sweep_summary.csv",
@@ -877,7 +800,6 @@ def sweep_lock(sweep_dir: Path) -> Iterator[None]:
     """Hold ``<sweep>/.sweep.lock`` (an ``flock``, released even if the process dies), so that two
     sweeps never run into the same folder at once (where there is no ``fcntl``: no lock).
 
-    :param sweep_dir: the sweep folder
     :raises ConfigError: (key ``--log-dir``) when another process holds it
     """
     try:
@@ -1029,10 +951,7 @@ def _spec_data(plan: SweepPlan) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- CLI
 def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser of ``python -m eqsb3.sweep``.
-
-    :return: the parser
-    """
+    """The command-line parser of ``python -m eqsb3.sweep``."""
     parser = argparse.ArgumentParser(
         prog=PROG,
         usage="python -m eqsb3.sweep --config FILE|NAME [--backend local|ray] [--address ADDR] "
@@ -1055,11 +974,7 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m eqsb3.sweep``.
-
-    :param argv: command-line arguments (default ``sys.argv[1:]``)
-    :return: exit status: 0 all completed, 1 some failed, 2 config error, 130 interrupted
-    """
+    """Entry point of ``python -m eqsb3.sweep``."""
     args = build_parser().parse_args(argv)
     previous: Any = None
     with contextlib.suppress(ValueError):  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C

@@ -25,12 +25,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch as th
-from _report import emit  # scripts/_report.py, beside this script
 from stable_baselines3 import DQN
 from stable_baselines3.common.env_util import make_vec_env
 
 import eqsb3  # noqa: F401  (registers the envs)
 from eqsb3 import EQ, UnificationCallback
+from eqsb3.report import emit
 
 TARGETS = {"eq / random": 0.85, "eq / dqn": 15.0, "eq_x8 / eq": 3.0}
 

@@ -25,13 +25,13 @@ from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
-from _report import emit  # scripts/_report.py, beside this script
 from stable_baselines3.common.callbacks import CallbackList, StopTrainingOnMaxEpisodes
 from stable_baselines3.common.env_util import make_vec_env
 
 import eqsb3  # noqa: F401  (registers the envs)
 from eqsb3 import EQ, UnificationCallback
 from eqsb3 import basis as bf
+from eqsb3.report import emit
 
 
 class MeasuringUnification(UnificationCallback):

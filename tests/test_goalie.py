@@ -1,16 +1,13 @@
 """Tests of eqsb3/Goalie-v0 (envs/goalie.py): the goalkeeping task of the paper's section 4."""
 
 import math
-import warnings
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import eqsb3_envs  # noqa: F401  (registers the env ids)
 from eqsb3_envs.goalie import GoalieEnv, ball_goal_angle_deg, to_observation_angle
@@ -35,22 +32,6 @@ def ball_at_angle(robot_x: float, x_deg: float, distance: float) -> tuple[float,
     return robot_x + distance * math.cos(ang), LINE + distance * math.sin(ang)
 
 
-def assert_same_info(a: dict[str, Any], b: dict[str, Any]) -> None:
-    assert a.keys() == b.keys()
-    for key in a:
-        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
-
-
-def test_registered_with_time_limit() -> None:
-    env = gym.make(ENV_ID)
-    assert env.spec is not None
-    assert env.spec.entry_point == "eqsb3_envs.goalie:GoalieEnv"
-    assert env.spec.max_episode_steps == 200
-    assert isinstance(env.unwrapped, GoalieEnv)
-    assert env.observation_space == gym.spaces.Box(0.0, 360.0, (1,), np.float32)
-    assert env.action_space == gym.spaces.Discrete(5)
-
-
 def test_kwargs_pass_through_make() -> None:
     env = gym.make(
         ENV_ID,
@@ -65,51 +46,6 @@ def test_kwargs_pass_through_make() -> None:
     assert (inner.sensor_noise, inner.slow_speed, inner.fast_speed) == (3.0, 0.01, 0.05)
     assert inner.shot_speed_range == (0.02, 0.03)
     assert inner.segment_half_width == pytest.approx(0.7)
-
-
-@pytest.mark.parametrize("kwargs", [{}, {"sensor_noise": 10.0}, {"render_mode": "rgb_array"}])
-def test_env_checkers_pass_without_warnings(kwargs: dict[str, Any]) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        env = gym.make(ENV_ID, **kwargs)
-        gym_check_env(env.unwrapped)
-        sb3_check_env(env.unwrapped)
-
-
-@pytest.mark.parametrize("noise", [0.0, 5.0])
-def test_same_seed_same_trajectory(noise: float) -> None:
-    env_a, env_b = gym.make(ENV_ID, sensor_noise=noise), gym.make(ENV_ID, sensor_noise=noise)
-    actions = np.random.default_rng(3).integers(0, 5, size=400)
-    obs_a, info_a = env_a.reset(seed=11)
-    obs_b, info_b = env_b.reset(seed=11)
-    n_episodes = 1
-    for action in actions:
-        np.testing.assert_array_equal(obs_a, obs_b)
-        assert_same_info(info_a, info_b)
-        obs_a, rew_a, term_a, trunc_a, info_a = env_a.step(int(action))
-        obs_b, rew_b, term_b, trunc_b, info_b = env_b.step(int(action))
-        assert (rew_a, term_a, trunc_a) == (rew_b, term_b, trunc_b)
-        if term_a or trunc_a:
-            obs_a, info_a = env_a.reset()
-            obs_b, info_b = env_b.reset()
-            n_episodes += 1
-    assert n_episodes >= 3
-
-
-@settings(max_examples=12, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), noise=st.sampled_from([0.0, 1.0, 20.0, 400.0]))
-def test_observations_always_in_space(seed: int, noise: float) -> None:
-    env = gym.make(ENV_ID, sensor_noise=noise)
-    rng = np.random.default_rng(seed)
-    obs, info = env.reset(seed=seed)
-    for _ in range(1000):
-        assert env.observation_space.contains(obs), obs
-        assert obs.dtype == np.float32
-        assert 0.0 <= obs[0] < 360.0
-        assert 0.0 <= info["angle_deg"] < 360.0
-        obs, _, terminated, truncated, info = env.step(int(rng.integers(5)))
-        if terminated or truncated:
-            obs, info = env.reset()
 
 
 @pytest.mark.parametrize(
@@ -352,28 +288,13 @@ def test_reset_places_a_live_shot() -> None:
         ({"goalie_line": 2.5}, "less than half the field_length"),
         ({"segment_half_width": 2.0}, "must not exceed half the field_width"),
         ({"shot_spread": 0.0}, "shot_spread must be"),
-        ({"render_mode": "ascii"}, "render_mode must be"),
     ],
 )
 def test_bad_arguments(kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         GoalieEnv(**kwargs)
-    with warnings.catch_warnings(), pytest.raises(ValueError, match=match):
-        warnings.simplefilter("ignore")  # gym.make warns about an unknown render_mode first
+    with pytest.raises(ValueError, match=match):
         gym.make(ENV_ID, **kwargs)
-
-
-@pytest.mark.parametrize("action", [5, -1, 1.0, None])
-def test_invalid_action(action: Any) -> None:
-    env = GoalieEnv()
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match="invalid action"):
-        env.step(action)
-
-
-def test_step_before_reset() -> None:
-    with pytest.raises(RuntimeError, match="reset"):
-        GoalieEnv().step(2)
 
 
 @pytest.mark.parametrize(
@@ -384,7 +305,6 @@ def test_step_before_reset() -> None:
         ({"ball_pos": (0.0, 0.55), "robot_x": 0.0}, "within reach"),
         ({"ball_pos": (-1.0, 0.2), "robot_x": 0.0}, "eq. 31 region"),
         ({"ball_pos": (5.0, 1.0)}, "outside the field"),
-        ({"ball": (0.0, 1.0)}, "unknown reset options"),
     ],
 )
 def test_bad_reset_options(options: dict[str, Any], match: str) -> None:

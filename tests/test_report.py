@@ -1,4 +1,4 @@
-"""``python -m eqsb3.report``: statistics, curves and the final-metrics table from what the trainer records."""
+"""``python -m eqsb3.report``: statistics, curves and the final-metrics table from the runs."""
 
 from __future__ import annotations
 

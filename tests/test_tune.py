@@ -7,6 +7,7 @@ validation tests run everywhere.
 from __future__ import annotations
 
 import csv
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -92,7 +93,7 @@ def test_ray_tune_runs_four_trials_and_writes_the_best_config(
 ) -> None:
     result = run_tune(plan, tmp_path, backend="ray")
     check_result(result, plan)
-    assert (result.tune_dir / "ray").is_dir()  # Ray Tune's own records
+    assert json.loads((result.tune_dir / "tune_summary.json").read_text())["backend"] == "ray"
     proposals = sorted(tuple(sorted(r["params"].items())) for r in result.trials)
     assert proposals == sorted(tuple(sorted(r["params"].items())) for r in local_tune.trials)
 
