@@ -289,9 +289,6 @@ def to_dict(config: Config) -> dict[str, Any]:
 def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
     """Build and check the structure of a config from plain data.
 
-    :param data: nested mapping as parsed from YAML
-    :param name: the name to use when ``data`` has none (a config file's stem)
-    :return: the config, with ``name`` filled in
     :raises ConfigError: on an unknown key, a wrong type or a value out of range
     """
     config = build(Config, data, "")
@@ -358,9 +355,6 @@ def packaged_configs() -> dict[str, Path]:
 def find_config(path_or_name: str | None) -> Path:
     """Resolve ``--config``: a YAML file, or the name of a shipped config (``ball_eq``).
 
-    :param path_or_name: a path, a shipped config's name, or ``None`` for the default
-        (``ball_eq``)
-    :return: the path of the YAML file
     :raises ConfigError: when neither a file nor a shipped config of that name exists
     """
     shipped = packaged_configs()

@@ -154,15 +154,7 @@ class FunctionPolicy:
 def make_eval_env(
     env_id: str, env_kwargs: dict[str, Any] | None = None, n_envs: int = 1, seed: int = 0, **make_kwargs: Any
 ) -> VecEnv:
-    """An evaluation env: ``n_envs`` Monitor-wrapped copies in a :class:`DummyVecEnv`.
-
-    :param env_id: a registered Gymnasium id
-    :param env_kwargs: kwargs of ``gymnasium.make``
-    :param n_envs: copies stepped together (copy ``i`` is seeded with ``seed + i``)
-    :param seed: seed of the placements
-    :param make_kwargs: further arguments of SB3's ``make_vec_env`` (``wrapper_class``, ...)
-    :return: the vectorized env
-    """
+    """An evaluation env: ``n_envs`` Monitor-wrapped copies in a :class:`DummyVecEnv`."""
     return make_vec_env(
         env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv, **make_kwargs
     )
@@ -185,9 +177,6 @@ def seeded_rngs(seed: int, model: Any = None) -> Iterator[None]:
     Seeded: Python's, NumPy's and torch's global generators, ``model.action_space`` (DQN's
     random actions) and a NumPy ``Generator`` held by the policy as ``policy.rng`` (EQ's
     Boltzmann draws, eq. 27), which is swapped for a fresh seeded one and restored after.
-
-    :param seed: the seed
-    :param model: the algorithm whose own generators to seed too (``None``: globals only)
     """
     py_state, np_state, torch_state = random.getstate(), np.random.get_state(), torch.get_rng_state()
     space = getattr(model, "action_space", None)
@@ -279,15 +268,7 @@ def evaluate_rules(
     rules: Sequence[Rule] = ("greedy", "stochastic"),
     seed: int | None = 0,
 ) -> dict[str, EvaluationResult]:
-    """:func:`evaluate` by each rule, on the same placements.
-
-    :param model: anything with SB3's ``predict``
-    :param env: the evaluation env
-    :param n_episodes: episodes per rule
-    :param rules: the action rules
-    :param seed: as for :func:`evaluate`
-    :return: results by rule
-    """
+    """:func:`evaluate` by each rule, on the same placements."""
     return {rule: evaluate(model, env, n_episodes, rule, seed) for rule in rules}
 
 

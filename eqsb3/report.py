@@ -435,11 +435,6 @@ def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, 
     ``save_rate`` (a success is a save: every default shot is on target), ``between_fraction``
     (rewarded steps per step: the time between ball and goal, eq. 32) and ``saved_length``,
     recovered exactly from ``mean_steps_to_goal = s * saved_length + (1 - s) * limit``.
-
-    :param task: the task
-    :param row: an evaluation row (numbers parsed or as strings)
-    :param limit: the env's time limit
-    :return: metric -> value
     """
     s, steps = float(row["success_rate"]), float(row["mean_steps_to_goal"])
     if task.name != "goalie":

@@ -91,10 +91,6 @@ def one_line(exc: BaseException) -> str:
 def convert(value: Any, tp: Any, key: str) -> Any:
     """Check ``value`` against the type hint ``tp`` and return it converted.
 
-    :param value: a value parsed from YAML
-    :param tp: the field's type hint
-    :param key: dotted key, for the error message
-    :return: the value (ints become floats for float fields; dataclasses are built)
     :raises ConfigError: when the value does not fit
     """
     origin = get_origin(tp)

@@ -557,11 +557,6 @@ def run_local(
     """Run jobs in worker processes, each in a process of its own (a
     :class:`concurrent.futures.ProcessPoolExecutor` of one), so that a worker killed by the OS
     fails its own job only (see :func:`drive`).
-
-    :param jobs: the jobs (consumed lazily)
-    :param on_done: called here with each job and its outcome
-    :param max_workers: jobs running at once (default: the cores)
-    :return: True when Ctrl-C interrupted the run
     """
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
@@ -685,16 +680,7 @@ def run_ray(
     address: str | None = None,
     max_concurrent: int | None = None,
 ) -> bool:
-    """Run jobs as Ray tasks, one CPU each (see :func:`drive`).
-
-    :param jobs: the jobs (consumed lazily)
-    :param on_done: called here with each job and its outcome
-    :param address: see :func:`ray_session`
-    :param max_concurrent: tasks in flight (default: a new local instance's cores; on a
-        cluster, as many as it schedules)
-    :return: True when Ctrl-C interrupted the run (the tasks get a KeyboardInterrupt: the runs
-        save and stop)
-    """
+    """Run jobs as Ray tasks, one CPU each (see :func:`drive`)."""
     limit = max_concurrent or (None if address is not None else default_workers())
     with ray_session(address, num_cpus=limit) as ray:
         task = ray.remote(num_cpus=1, max_retries=0)(call_job)

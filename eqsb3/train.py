@@ -108,23 +108,13 @@ class RunResult:
 
 # ----------------------------------------------------------------------------- helpers
 def algo_label(config: Config) -> str:
-    """The algorithm's part of a run-folder name: the short name, or the class name.
-
-    :param config: a config
-    :return: e.g. ``eq``, ``dqn``, ``myalgo``
-    """
+    """The algorithm's part of a run-folder name: the short name, or the class name."""
     name = config.algo.name
     return name.rsplit(":", 1)[-1].lower() if ":" in name else name
 
 
 def make_run_dir(log_dir: str | Path, config: Config, seed: int) -> Path:
-    """Create ``<log_dir>/<name>/<algo>_seed<N>_<timestamp>/`` (a suffix keeps it unique).
-
-    :param log_dir: the log folder
-    :param config: the config (its ``name`` and algorithm)
-    :param seed: the run's seed
-    :return: the new, empty folder
-    """
+    """Create ``<log_dir>/<name>/<algo>_seed<N>_<timestamp>/`` (a suffix keeps it unique)."""
     assert config.name is not None
     base = Path(log_dir) / config.name
     base.mkdir(parents=True, exist_ok=True)
@@ -140,14 +130,7 @@ def make_run_dir(log_dir: str | Path, config: Config, seed: int) -> Path:
 
 
 def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
-    """Decide whether to show SB3's progress bar.
-
-    :param setting: ``logging.progress_bar``: ``auto``, True or False
-    :param stream: the stream the bar draws on (default ``sys.stderr``)
-    :return: True to show it. ``auto`` is on in a terminal unless ``CI`` is set; without
-        ``tqdm`` and ``rich`` it is off, with a notice on stderr when it was asked for
-        (True, or ``auto`` in a terminal)
-    """
+    """Decide whether to show SB3's progress bar."""
     stream = sys.stderr if stream is None else stream
     if setting is False:
         return False
@@ -166,12 +149,7 @@ def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
 
 
 def make_env(config: Config, seed: int) -> VecEnv:
-    """The training env: SB3's ``make_vec_env`` (Monitor-wrapped copies, seeded ``seed + i``).
-
-    :param config: the config
-    :param seed: the run's seed
-    :return: the vectorized env
-    """
+    """The training env: SB3's ``make_vec_env`` (Monitor-wrapped copies, seeded ``seed + i``)."""
     vec_env_cls = SubprocVecEnv if config.env.vec_env == "subproc" else DummyVecEnv
     return make_vec_env(
         config.env.id,
@@ -551,12 +529,7 @@ def _finish(
 
 
 def summary(result: RunResult, config: Config) -> str:
-    """The lines printed at the end of a run.
-
-    :param result: the run's result
-    :param config: its config
-    :return: a short multi-line text
-    """
+    """The lines printed at the end of a run."""
     lines = [
         f"{PROG}: {config.name} seed {config.seeds[0]} {result.status}: {result.trials} trials, "
         f"{result.timesteps} steps, {result.wall_time:.1f} s -> {result.run_dir}"
@@ -581,12 +554,7 @@ def summary(result: RunResult, config: Config) -> str:
 
 
 def train(config: Config, log_dir: str | Path = "runs") -> list[RunResult]:
-    """Run every seed of a checked config, one after another (stops after a Ctrl-C).
-
-    :param config: a config that passed :func:`~eqsb3.config.check_config`
-    :param log_dir: the log folder
-    :return: one result per run
-    """
+    """Run every seed of a checked config, one after another (stops after a Ctrl-C)."""
     results = []
     for seed in config.seeds:
         result = run(config, seed, log_dir)
@@ -598,10 +566,7 @@ def train(config: Config, log_dir: str | Path = "runs") -> list[RunResult]:
 
 # ----------------------------------------------------------------------------- CLI
 def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser of ``python -m eqsb3.train``.
-
-    :return: the parser
-    """
+    """The command-line parser of ``python -m eqsb3.train``."""
     parser = argparse.ArgumentParser(
         prog=PROG,
         usage="python -m eqsb3.train [--config FILE|NAME] [--seed N ...] [--set KEY=VALUE ...] "
@@ -634,11 +599,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m eqsb3.train``.
-
-    :param argv: command-line arguments (default ``sys.argv[1:]``)
-    :return: exit status: 0 done, 2 config error, 130 interrupted
-    """
+    """Entry point of ``python -m eqsb3.train``."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
