@@ -707,67 +707,60 @@ class PaperTables:
             "",
         ]
         names = [g.label for g in groups]
+
+        def cells(rows: list[dict[str, Any]], metric: str, scale: float, **where: Any) -> list[str]:
+            return [fmt_ci(_pick(rows, group=g.key, **where), metric, limit, scale) for g in groups]
+
         for metric, label, scale in task.metrics:
             for rule in RULES:
                 points = sorted({r["trials"] for r in self.curves if r["rule"] == rule})
-                body = [
-                    [
-                        str(t),
-                        *(
-                            fmt_ci(_pick(self.curves, group=g.key, rule=rule, trials=t), metric, limit, scale)
-                            for g in groups
-                        ),
-                    ]
-                    for t in points
-                ]
+                body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
                 lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *_md_table(["trials", *names], body)]
-        eq = [g for g in groups if g.initial is not None]
-        lines += ["**Basis functions after N trials** (mean [95% CI] over seeds)", ""]
+        groups = [g for g in groups if g.initial is not None]
         body = [
-            [
-                str(t),
-                fmt(task.paper_basis.get(t)),
-                *(fmt_ci(_pick(self.basis, group=g.key, trials=t), "n_basis", 1e9) for g in eq),
-            ]
+            [str(t), fmt(task.paper_basis.get(t)), *cells(self.basis, "n_basis", 1, trials=t)]
             for t in task.basis_points
         ]
-        lines += _md_table(["trials", "paper", *(g.label for g in eq)], body)
-        for g in (g for g in eq if g.config.callbacks.unification.enabled):
+        lines += ["**Basis functions after N trials** (mean [95% CI] over seeds)", ""]
+        lines += _md_table(["trials", "paper", *(g.label for g in groups)], body)
+        for g in (g for g in groups if g.config.callbacks.unification.enabled):
             seeds = [run.status.get("seed") for run in g.runs]
-            patterns = [
-                tuple(r["greedy_action"] for r in self.allocation if r["group"] == g.key and r["seed"] == s)
-                for s in seeds
-            ]
+            rows = [r for r in self.allocation if r["group"] == g.key]
+            patterns = [tuple(r["greedy_action"] for r in rows if r["seed"] == s) for s in seeds]
             text = f"- {g.label}: final counts {sorted(len(p) for p in patterns)}"
             if task.name == "goalie":
-                paper = ", ".join(PAPER_GOALIE_PATTERN)
-                text += f"; the paper's four ({paper}) in {patterns.count(PAPER_GOALIE_PATTERN)} of {len(seeds)} seeds"
+                found = patterns.count(PAPER_GOALIE_PATTERN)
+                text += (
+                    f"; the paper's four ({', '.join(PAPER_GOALIE_PATTERN)}) in {found} of {len(seeds)} seeds"
+                )
             common = sorted(set(patterns), key=lambda p: -patterns.count(p))[:3]
             lines.append(
-                text
-                + "; greedy actions by centre: "
+                f"{text}; greedy actions by centre: "
                 + "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
             )
-        metric, label, scale = task.metrics[0]
+        groups, (metric, label, scale) = self.groups, task.metrics[0]
         conditions = list(dict.fromkeys(r["condition"] for r in self.robustness))
         for rule in RULES if conditions else ():
+            body = []
+            for c in conditions:
+                deltas = [_pick(self.robustness, group=g.key, condition=c, rule=rule) for g in groups]
+                deltas = [
+                    "" if d is None or c == "nominal" else f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})"
+                    for d in deltas
+                ]
+                row = cells(self.robustness, metric, scale, condition=c, rule=rule)
+                body.append(
+                    [
+                        c,
+                        fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale),
+                        *(a + b for a, b in zip(row, deltas, strict=True)),
+                    ]
+                )
             lines += [
                 "",
                 f"**Robustness: {label} of the final models, {RULE_TITLES[rule]}** (Δ: paired change)",
                 "",
             ]
-            body = []
-            for c in conditions:
-                cells = [c, fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale)]
-                for g in groups:
-                    row = _pick(self.robustness, group=g.key, condition=c, rule=rule)
-                    delta = (
-                        ""
-                        if row is None or c == "nominal"
-                        else f" (Δ {fmt(row[f'delta_{metric}'], 1, scale=scale)})"
-                    )
-                    cells.append(fmt_ci(row, metric, limit, scale) + delta)
-                body.append(cells)
             lines += _md_table(["condition", "scripted", *names], body)
         return lines
 

@@ -573,7 +573,11 @@ def build_parser() -> argparse.ArgumentParser:
         "[--log-dir DIR] [--resume CHECKPOINT]",
         description="Train EQ, Q-learning or an SB3 baseline from a YAML config.",
         epilog="Shipped configs: "
-        + ", ".join(name for name in sorted(packaged_configs()) if not name.startswith(("compare_", "tune_")))
+        + ", ".join(
+            name
+            for name in sorted(packaged_configs())
+            if not name.startswith(("compare_", "paper_", "tune_"))
+        )
         + " (ball_eq is the default).",
     )
     parser.add_argument(
