@@ -597,7 +597,7 @@ def paper_robustness(task: PaperTask, groups: list[PaperGroup], limit: int) -> l
                 )
     return [
         _stats(v, task=task.name, group=g, condition=c, rule=r, time_limit=limit)
-        for (g, c, r), v in sorted(per.items(), key=_order(groups))
+        for (g, c, r), v in per.items()  # the groups in order, each as its robustness.csv
     ]
 
 

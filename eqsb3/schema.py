@@ -255,7 +255,7 @@ def format_override(key: str, value: Any) -> str:
     :raises ConfigError: when the value does not survive the round trip (e.g. a multi-line string)
     """
     try:
-        text = yaml.safe_dump(value, default_flow_style=True, width=10**9).strip()
+        text = yaml.safe_dump(value, default_flow_style=True, width=10**9, sort_keys=False).strip()
     except yaml.YAMLError:
         raise ConfigError(key, f"expected a YAML value, found {describe_value(value)}") from None
     override = f"{key}={text.removesuffix(NEWLINE_END).strip()}"
