@@ -32,11 +32,11 @@ A tune config is a YAML mapping (every key is optional)::
 The objective of a trial is the paper's metric after ``objective.after_trials`` trials by
 ``objective.rule`` (from each run's ``evaluations.csv``), averaged over the seeds; lower is
 better. The trials' runs are ordinary trainer runs in ``<log-dir>/<name>/trial_<n>/``; the tune
-folder also gets ``tune_trials.csv`` / ``tune_summary.json`` and ``best.yaml`` (the best trial's
-full training config). One search, two backends: Optuna's TPE proposes trials by ask-and-tell
-(``constant_liar`` for trials side by side) and they run on a backend of :mod:`eqsb3.sweep`,
-``ray`` (default: Ray tasks, on a cluster with ``--address``) or ``local``; with the same sampler
-seed both propose the same trials. Searching needs Optuna; checking a tune config does not.
+folder also gets ``tune_trials.csv`` / ``tune_summary.json``, ``best.yaml`` (the best trial's
+full training config) and the report of :mod:`eqsb3.report` (one curve per trial). One search,
+two backends: Optuna's TPE proposes trials by ask-and-tell (``constant_liar`` for trials side by
+side) and they run on a backend of :mod:`eqsb3.sweep`, ``ray`` (default: Ray tasks, on a cluster
+with ``--address``) or ``local``; with the same sampler seed both propose the same trials. Searching needs Optuna; checking a tune config does not.
 Exit status: 0 a best config was written, 1 every trial failed, 2 config error, 130 Ctrl-C.
 """
 
@@ -54,6 +54,7 @@ from typing import Any, Literal
 from eqsb3.config import Config, check_config, dump_config, find_config, from_dict
 from eqsb3.evaluation import read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
+from eqsb3.report import report_sweep
 from eqsb3.schema import (
     ConfigError,
     apply_overrides,
@@ -497,6 +498,11 @@ def run_tune(
     )
     if best is not None:
         say(f"best: {best['trial']}: {best['objective']:.3f} ({best['params']}) -> {best_path}")
+    if completed:  # the trials' learning curves and final metrics, as for a sweep
+        try:
+            say(f"report: {report_sweep(tune_dir).markdown}")
+        except Exception as exc:  # a plot must never fail a search whose trials are done
+            print(f"{PROG}: warning: could not plot the trials: {exc}", file=sys.stderr)
     return TuneResult(tune_dir, rows, best, best_path, interrupted)
 
 

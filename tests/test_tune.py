@@ -86,6 +86,8 @@ def check_result(result: TuneResult, plan: TunePlan) -> None:
     with open(result.tune_dir / "tune_trials.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 and {"objective", "callbacks.unification.a", "seed_0", "seed_1"} <= set(rows[0])
+    table = (result.tune_dir / "final_metrics.md").read_text()  # the report: one group per trial
+    assert all(f"| {r['trial']} | eq | 2 |" in table for r in result.trials)
 
 
 def test_ray_tune_runs_four_trials_and_writes_the_best_config(
