@@ -36,8 +36,9 @@ folder also gets ``tune_trials.csv`` / ``tune_summary.json``, ``best.yaml`` (the
 full training config) and the report of :mod:`eqsb3.report` (one curve per trial). One search,
 two backends: Optuna's TPE proposes trials by ask-and-tell (``constant_liar`` for trials side by
 side) and they run on a backend of :mod:`eqsb3.sweep`, ``ray`` (default: Ray tasks, on a cluster
-with ``--address``) or ``local``; with the same sampler seed both propose the same trials. Searching needs Optuna; checking a tune config does not.
-Exit status: 0 a best config was written, 1 every trial failed, 2 config error, 130 Ctrl-C.
+with ``--address``) or ``local``; with the same sampler seed both propose the same trials.
+Searching needs Optuna; checking a tune config does not. Exit status: 0 a best config was
+written, 1 every trial failed, 2 config error, 130 Ctrl-C.
 """
 
 from __future__ import annotations
