@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import random
 from pathlib import Path
@@ -245,3 +246,24 @@ def test_evaluating_does_not_change_training() -> None:
         return model.policy.w_np.copy()
 
     assert np.array_equal(train(False), train(True))
+
+
+def test_conditions_are_the_protocol_in_the_changed_envs() -> None:
+    from eqsb3.evaluation import ROBUSTNESS_FIELDS, evaluate_conditions
+    from eqsb3_envs.scripted import ball_scripted_policy
+
+    policy = FunctionPolicy(ball_scripted_policy)
+    conditions = {"wide": {"fov_deg": 120.0}, "fast": {"linear_speed": 0.2}}
+    rows = evaluate_conditions(policy, "eqsb3/BallChase-v0", {"sensor_noise": 0.05}, conditions, 30, seed=7)
+    assert [(r["condition"], r["rule"]) for r in rows] == [
+        (c, rule) for c in ("nominal", "wide", "fast") for rule in ("greedy", "stochastic")
+    ]
+    assert all(set(r) == set(ROBUSTNESS_FIELDS) for r in rows)
+    for name, extra in (("nominal", {}), *conditions.items()):
+        env = make_eval_env("eqsb3/BallChase-v0", {"sensor_noise": 0.05, **extra}, seed=7)
+        expected = evaluate(policy, env, 30, "greedy", seed=7)  # the same protocol, by hand
+        (row,) = [r for r in rows if r["condition"] == name and r["rule"] == "greedy"]
+        assert row["mean_steps_to_goal"] == expected.mean_steps_to_goal
+        assert json.loads(row["env_kwargs"]) == extra
+    steps = {r["condition"]: r["mean_steps_to_goal"] for r in rows if r["rule"] == "greedy"}
+    assert steps["fast"] < steps["nominal"]  # a faster robot gets there in fewer steps
