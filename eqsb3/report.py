@@ -947,7 +947,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
         usage="python -m eqsb3.report FOLDER [FOLDER ...] [--out DIR] [--rule greedy|stochastic] [--paper]",
-        description="Curves (95%% bands), tables and CSVs of sweep folders or log dirs of trainer runs.",
+        description="Curves (95% bands), tables and CSVs of sweep folders or log dirs of trainer runs.",
     )
     parser.add_argument("folders", nargs="+", metavar="FOLDER", help="sweep folders (or log dirs of runs)")
     parser.add_argument("--out", metavar="DIR", help="where to write (default: the folder itself)")
