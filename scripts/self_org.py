@@ -24,10 +24,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from eqsb3 import EQ
+from eqsb3.basis_figure import plot_basis_allocation
 from eqsb3.config import check_config, load_config
 from eqsb3.evaluation import FunctionPolicy, evaluate, make_eval_env
-from eqsb3.plot import mean_ci
-from eqsb3.plotting import plot_basis_allocation
+from eqsb3.report import mean_ci
 from eqsb3.train import run
 from eqsb3_envs import scripted
 

@@ -1,8 +1,13 @@
-"""``python -m eqsb3.tune``: Ray Tune + Optuna end to end, the local fallback, the objective, validation."""
+"""``python -m eqsb3.tune``: Ray Tune + Optuna end to end, the local fallback, the objective, validation.
+
+Only what runs a search needs Optuna (and Ray); checking a tune config needs neither, so the
+validation tests run everywhere.
+"""
 
 from __future__ import annotations
 
 import csv
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -15,8 +20,7 @@ from eqsb3.config import check_config, load_config
 from eqsb3.evaluation import read_evaluations
 from eqsb3.tune import TunePlan, TuneResult, load_tune, main, objective_of, parse_tune, run_tune
 
-pytest.importorskip("optuna", reason="Optuna is not installed (pip install 'eqsb3[ray]'; CI installs it)")
-
+OPTUNA_MISSING = "Optuna is not installed (pip install 'eqsb3[ray]'; CI installs it)"
 TUNE: dict[str, Any] = {
     "name": "tiny_tune",
     "config": "ball_eq",
@@ -52,6 +56,7 @@ def ray_local() -> Any:
 
 @pytest.fixture(scope="module")
 def local_tune(plan: TunePlan, tmp_path_factory: pytest.TempPathFactory) -> TuneResult:
+    pytest.importorskip("optuna", reason=OPTUNA_MISSING)
     return run_tune(plan, tmp_path_factory.mktemp("local"), backend="local", max_concurrent=2)
 
 
@@ -81,6 +86,8 @@ def check_result(result: TuneResult, plan: TunePlan) -> None:
     with open(result.tune_dir / "tune_trials.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 and {"objective", "callbacks.unification.a", "seed_0", "seed_1"} <= set(rows[0])
+    table = (result.tune_dir / "final_metrics.md").read_text()  # the report: one group per trial
+    assert all(f"| {r['trial']} | eq | 2 |" in table for r in result.trials)
 
 
 def test_ray_tune_runs_four_trials_and_writes_the_best_config(
@@ -88,7 +95,7 @@ def test_ray_tune_runs_four_trials_and_writes_the_best_config(
 ) -> None:
     result = run_tune(plan, tmp_path, backend="ray")
     check_result(result, plan)
-    assert (result.tune_dir / "ray").is_dir()  # Ray Tune's own records
+    assert json.loads((result.tune_dir / "tune_summary.json").read_text())["backend"] == "ray"
     proposals = sorted(tuple(sorted(r["params"].items())) for r in result.trials)
     assert proposals == sorted(tuple(sorted(r["params"].items())) for r in local_tune.trials)
 
@@ -171,6 +178,33 @@ def test_missing_ray_is_one_line(
     assert (
         capsys.readouterr().err
         == f"eqsb3.tune: error: --backend: expected Ray to be installed for --backend ray: {hint}\n"
+    )
+
+
+def test_missing_optuna_is_one_line_after_the_config_is_checked(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "optuna", None)  # as if Optuna were not installed
+    args = ["--backend", "local", "--log-dir", str(tmp_path / "runs")]
+    assert main(["--config", write_tune(tmp_path, n_trials=0), *args]) == 2
+    assert capsys.readouterr().err.startswith("eqsb3.tune: error: n_trials: ")  # the config first
+    assert main(["--config", write_tune(tmp_path), *args]) == 2
+    hint = 'pip install "eqsb3[ray]"'
+    assert (
+        capsys.readouterr().err
+        == f"eqsb3.tune: error: --backend: expected Optuna to be installed for tuning: {hint}\n"
+    )
+    assert not (tmp_path / "runs").exists()
+
+
+def test_the_objectives_rule_is_a_key_greedy_by_default() -> None:
+    data = {k: v for k, v in TUNE.items() if k != "objective"} | {"objective": {"after_trials": 4}}
+    assert parse_tune(data).trial_data["rule"] == "greedy"
+    assert parse_tune(TUNE).trial_data["rule"] == "stochastic"
+    # ball_eq is the greedy-safe config (its Boltzmann rule is not what it is for): tuned by greedy
+    shipped = load_tune("tune_eq_ball")
+    assert (
+        Path(shipped.trial_data["config_path"]).stem == "ball_eq" and shipped.trial_data["rule"] == "greedy"
     )
 
 
