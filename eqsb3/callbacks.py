@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -85,6 +86,12 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
     a ``<prefix>_<N>_steps.json`` (timesteps, trials) and, for EQ, the unification state
     (``<prefix>_unification_<N>_steps``), so that a run can be resumed from it.
 
+    A checkpoint falls due every ``save_freq`` steps and is written at the start of the next
+    rollout (for EQ: within ``EQ.rollout_steps`` vector steps), when every step counted so far
+    has been learned from. SB3's own callback saves inside ``on_step``, before that step is
+    stored, so a resumed run would lose the step its counters include (and, on the ball task,
+    possibly a trial's only rewarded transition). ``<N>`` is the step count at the save.
+
     :param save_freq: env steps (summed over envs) between two checkpoints
     :param save_path: the checkpoints folder
     :param n_envs: training envs (SB3 counts ``save_freq`` in calls, i.e. per vector step)
@@ -115,13 +122,27 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
         )
         self.unification = unification
         self.n_trials = initial_trials
+        self.due = False
 
     def _on_step(self) -> bool:
         self._count_trials()
-        if self.n_calls % self.save_freq != 0:
-            return True
+        if self.n_calls % self.save_freq == 0:
+            self.due = True  # written at the next rollout start, once this step is learned
+        return True
+
+    def _on_rollout_start(self) -> None:
+        if not self.due:
+            return
+        self.due = False
+        self.num_timesteps = self.model.num_timesteps
         with deferred_sigint():  # a Ctrl-C waits until the checkpoint is whole
-            super()._on_step()
+            self.model.save(self._checkpoint_path(extension="zip"))
+            buffer = getattr(self.model, "replay_buffer", None)
+            if self.save_replay_buffer and buffer is not None:
+                self.model.save_replay_buffer(self._checkpoint_path("replay_buffer_", extension="pkl"))  # type: ignore[attr-defined]
+            vec_normalize = self.model.get_vec_normalize_env()
+            if self.save_vecnormalize and vec_normalize is not None:
+                vec_normalize.save(self._checkpoint_path("vecnormalize_", extension="pkl"))
             if self.unification is not None:
                 self.unification.save(self._checkpoint_path("unification_", "npz"))  # type: ignore[attr-defined]
             # written last: a checkpoint is complete when its .json exists
@@ -130,6 +151,46 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
                 {"timesteps": self.num_timesteps, "trials": self.n_trials},
             )
         return True
+
+
+class StopTrainingOnInterrupt(BaseCallback):
+    """Turns a Ctrl-C (SIGINT) during training into a stop at the end of the current step.
+
+    While :meth:`catching_sigint` is active (main thread only), the first SIGINT sets
+    :attr:`interrupted` and the next ``on_step`` returns False: the step the env was in
+    completes (EQ learns it), nothing is cut in half. A second SIGINT raises
+    ``KeyboardInterrupt`` at once.
+
+    :param prog: the program name for the notice printed on the first Ctrl-C
+    """
+
+    def __init__(self, prog: str = "") -> None:
+        super().__init__()
+        self.prog = prog
+        self.interrupted = False
+
+    def _on_step(self) -> bool:
+        return not self.interrupted
+
+    @contextmanager
+    def catching_sigint(self) -> Iterator[None]:
+        """Install the handler for the block (a no-op outside the main thread)."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def handler(signum: int, frame: Any) -> None:
+            if self.interrupted:
+                raise KeyboardInterrupt
+            self.interrupted = True
+            notice = f"{self.prog}: stopping after this step (Ctrl-C again to abort)"
+            print(notice, file=sys.stderr, flush=True)
+
+        previous = signal.signal(signal.SIGINT, handler)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
 
 
 class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):

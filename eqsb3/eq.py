@@ -60,16 +60,31 @@ class EQ(OffPolicyAlgorithm):
     per-call overhead; callbacks' ``on_step`` still runs after every step. The next
     observation of a finished episode is the terminal one from ``infos`` (SB3's
     ``terminal_observation``), and
-    ``TimeLimit.truncated`` decides whether it bootstraps. SB3 calls callbacks' ``_on_step``
-    after ``env.step`` and before the transition is learned from: when a callback stops
-    training, that last transition is not learned from. Actions come from the Boltzmann rule
+    ``TimeLimit.truncated`` decides whether it bootstraps. Actions come from the Boltzmann rule
     (eq. 27) from the first step: the exploration is the paper's, not epsilon-greedy.
 
+    Stopping and continuing: SB3 calls callbacks' ``on_step`` after ``env.step`` and before the
+    step's transitions are learned from (a callback sees the model as it was when it acted).
+    When a callback stops training (returns False), EQ still learns that step's transitions
+    before ``learn`` returns, exactly as if the step had completed (SB3 itself would drop
+    them and keep ``_last_obs`` one step behind). A stop therefore takes effect at the end of
+    the step: the model has learned every transition the env produced, ``_last_obs`` is the
+    observation after the last step, and ``learn(..., reset_num_timesteps=False)`` continues
+    with the next action from there. Saving and loading (``EQ.load``) restart from a reset
+    env: the episode in progress is left unfinished, nothing is learned twice.
+
     The per-step arithmetic runs in numpy on views of the policy's CPU tensors (which stay the
-    source of truth for ``state_dict``, ``get_parameters`` and saving), and the activations of
-    the latest observation are computed once per step and reused by action selection and the
-    update (keyed on the observation array's identity and the basis version: SB3's VecEnvs
-    return a new array every step). EQ runs on the CPU only.
+    source of truth for ``state_dict``, ``get_parameters`` and saving). The activations of the
+    next observation, computed for the update, are kept with a copy of that observation and
+    the basis version, and reused by the next action selection when the observation still
+    holds the same values (a VecEnv that returns one buffer mutated in place is handled: the
+    cache is keyed on values, not on the array's identity). EQ runs on the CPU only.
+
+    Saving: ``save`` writes SB3's zip with every field as JSON, including the spaces, the
+    learning rate (a float or SB3's linear/constant schedule) and the policy class (by name),
+    and the weights as a tensor file that loads with ``weights_only=True``. :meth:`load`
+    never unpickles unless told to (``allow_pickle=True``, for models saved in SB3's own
+    format by older versions, or a custom learning-rate callable).
 
     :param policy: the policy model to use (``"RBFPolicy"``)
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -136,8 +151,10 @@ class EQ(OffPolicyAlgorithm):
         self.temperature = float(temperature)
         self._td_abs_sum = 0.0
         self._td_count = 0
-        # cache of the policy's activations at self._last_obs, valid for one basis version
-        self._cache_obs: np.ndarray | None = None
+        # the policy's activations (b, phi) at the observation whose bytes are _cache_key (a
+        # float64 copy is _cache_x), valid for the basis version _cache_version
+        self._cache_key: bytes | None = None
+        self._cache_x: np.ndarray | None = None
         self._cache_version = -1
         self._cache_b: np.ndarray | None = None
         self._cache_phi: np.ndarray | None = None
@@ -164,7 +181,8 @@ class EQ(OffPolicyAlgorithm):
         # None), train_freq and replay_buffer_class are fixed by EQ's constructor.
         return [
             *super()._excluded_save_params(),
-            "_cache_obs",
+            "_cache_key",
+            "_cache_x",
             "_cache_b",
             "_cache_phi",
             "_cache_version",
@@ -181,13 +199,28 @@ class EQ(OffPolicyAlgorithm):
         return ["policy"], []
 
     # ------------------------------------------------------------------ acting
-    def _features_of_last_obs(self) -> tuple[np.ndarray, np.ndarray]:
-        """Activations ``(b, phi)`` at ``self._last_obs``, computed once per step and basis version."""
-        obs = self._last_obs
-        policy = self.policy
-        if obs is not self._cache_obs or self._cache_version != policy.version:
-            self._cache_b, self._cache_phi = policy.features(np.asarray(obs, dtype=np.float64))
-            self._cache_obs, self._cache_version = obs, policy.version
+    def _features_of(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Activations ``(b, phi)`` at ``obs``: computed once per observation and basis version.
+
+        The cache is keyed on the observation's values (its bytes) and keeps its own float64
+        copy of it, so that an env that mutates its observation buffer in place cannot make
+        the activations of one step stand for another's.
+        """
+        key = obs.tobytes()
+        if key != self._cache_key or self._cache_version != self.policy.version:
+            x = np.array(obs, dtype=np.float64)  # a copy: obs may be a buffer the env reuses
+            self._cache_b, self._cache_phi = self.policy.features(x)
+            self._cache_key, self._cache_x, self._cache_version = key, x, self.policy.version
+        assert self._cache_b is not None and self._cache_phi is not None
+        return self._cache_b, self._cache_phi
+
+    def _features_of_chosen(self) -> tuple[np.ndarray, np.ndarray]:
+        """Activations at the observations the latest actions were chosen in (cached by
+        :meth:`_sample_action`; recomputed from the cached copy if a merge changed the basis)."""
+        if self._cache_version != self.policy.version:
+            assert self._cache_x is not None
+            self._cache_b, self._cache_phi = self.policy.features(self._cache_x)
+            self._cache_version = self.policy.version
         assert self._cache_b is not None and self._cache_phi is not None
         return self._cache_b, self._cache_phi
 
@@ -198,7 +231,8 @@ class EQ(OffPolicyAlgorithm):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Boltzmann action selection (eq. 27) straight from the policy's numpy views."""
-        b, phi = self._features_of_last_obs()
+        assert isinstance(self._last_obs, np.ndarray)
+        b, phi = self._features_of(self._last_obs)
         action = self.policy.select_actions(self.policy.utilities(b, phi), deterministic=False)
         return action, action
 
@@ -221,11 +255,12 @@ class EQ(OffPolicyAlgorithm):
         policy = self.policy
         # x: the observations the actions were chosen in (features cached at action time,
         # recomputed if a merge changed the basis since)
-        b, phi = self._features_of_last_obs()
+        b, phi = self._features_of_chosen()
         # x': the next observations; for an env whose episode ended, VecEnv already reset it
-        # and SB3 passes the terminal observation in its info
+        # and SB3 passes the terminal observation in its info. Their features stay cached for
+        # the next action.
         self._last_obs = new_obs
-        b_next, phi_next = self._features_of_last_obs()
+        b_next, phi_next = self._features_of(new_obs)
         discounts = [self.gamma] * len(dones)
         if dones.any():
             b_next, phi_next = b_next.copy(), phi_next.copy()
@@ -268,11 +303,31 @@ class EQ(OffPolicyAlgorithm):
         learning_starts: int = 0,
         log_interval: int | None = None,
     ) -> RolloutReturn:
-        """SB3's ``collect_rollouts``, for as many steps as ``learn`` has left (``rollout_steps`` at most)."""
+        """SB3's ``collect_rollouts``, for as many steps as ``learn`` has left (``rollout_steps``
+        at most); a step on which a callback stops training is still learned from."""
         left = -(-(self._total_timesteps - self.num_timesteps) // env.num_envs)  # ceil
         steps = TrainFreq(max(1, min(train_freq.frequency, left)), TrainFrequencyUnit.STEP)
-        return super().collect_rollouts(
+        rollout = super().collect_rollouts(
             env, callback, steps, replay_buffer, action_noise, learning_starts, log_interval
+        )
+        if rollout.continue_training:
+            return rollout
+        # A callback returned False right after env.step: SB3 returned before the rest of its
+        # step. Finish that step as SB3's loop would have (the callback's locals are the loop's).
+        step = callback.locals
+        dones = step["dones"]
+        self._update_info_buffer(step["infos"], dones)
+        self._store_transition(
+            None, step["buffer_actions"], step["new_obs"], step["rewards"], dones, step["infos"]
+        )
+        self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+        self._on_step()
+        for _ in range(int(np.count_nonzero(dones))):
+            self._episode_num += 1
+            if log_interval is not None and self._episode_num % log_interval == 0:
+                self.dump_logs()
+        return RolloutReturn(
+            rollout.episode_timesteps, rollout.n_episodes + int(np.count_nonzero(dones)), False
         )
 
     def train(self, gradient_steps: int, batch_size: int = 1) -> None:

@@ -22,12 +22,19 @@ Each run (one per seed, one after another) gets a folder
 ``--resume CHECKPOINT`` (the same as ``--set resume=CHECKPOINT``) continues training from a
 checkpoint (or a run folder: its newest checkpoint, else its model.zip) in a new run
 folder, with that run's config.yaml unless ``--config`` is given; the step and trial
-counters, the TensorBoard x axis and the budget continue from the checkpoint.
+counters, the TensorBoard x axis and the budget continue from the checkpoint. A checkpoint
+holds every step it counts (see :class:`~eqsb3.callbacks.RunCheckpointCallback`); the
+resumed run starts from a reset env, and its env and action draws are seeded from
+``(seed, steps done)``: fresh streams, not a replay of the run's start, and the same ones
+every time that checkpoint is resumed. A model or checkpoint that cannot be read (truncated,
+corrupted, or holding a pickle EQ refuses to run) is reported as one line naming the file,
+exit status 2.
 
 Config errors are reported before anything runs as one line on stderr,
 ``eqsb3.train: error: <key>: <what was expected, what was found>``, with exit status 2.
-Ctrl-C stops training, saves model.zip and marks the run ``interrupted`` in status.json;
-the exit status is then 130.
+Ctrl-C stops training at the end of the current step (a second Ctrl-C aborts at once),
+saves model.zip and marks the run ``interrupted`` in status.json; the exit status is then
+130. ``--resume <run>/model.zip`` continues it with every step learned exactly once.
 """
 
 from __future__ import annotations
@@ -39,16 +46,20 @@ import dataclasses
 import json
 import math
 import os
+import pickle
 import shutil
 import signal
 import sys
 import threading
 import time
+import zipfile
+import zlib
 from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -57,6 +68,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from eqsb3.callbacks import (
     RunCheckpointCallback,
+    StopTrainingOnInterrupt,
     StopTrainingOnMaxTrials,
     TrialCounter,
     TrialProgressBarCallback,
@@ -181,16 +193,50 @@ def make_env(config: Config, seed: int) -> VecEnv:
     )
 
 
+#: What reading a damaged model file can raise (SB3's loader, zipfile, torch, EQ's checks).
+LOAD_ERRORS = (
+    ValueError,
+    KeyError,
+    TypeError,
+    OSError,
+    EOFError,
+    RuntimeError,
+    AssertionError,
+    pickle.UnpicklingError,
+    zipfile.BadZipFile,
+    zlib.error,
+)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def _trials_at(checkpoint: Path) -> int:
     """Trials done when ``checkpoint`` was written: from its ``.json`` sidecar, or from the
-    ``status.json`` of the run a final ``model.zip`` belongs to; else 0."""
+    ``status.json`` of the run a final ``model.zip`` belongs to; else 0.
+
+    :raises ConfigError: when that file exists but cannot be read
+    """
     for path in (checkpoint.with_suffix(".json"), checkpoint.parent / "status.json"):
         if path.is_file():
             try:
                 return int(json.loads(path.read_text())["trials"])
-            except (ValueError, KeyError, TypeError):
-                continue
+            except (ValueError, KeyError, TypeError, OSError) as exc:
+                expected = f"expected a readable {path.name} with the trial count"
+                raise ConfigError("resume", f"{expected}, found {path}: {_one_line(exc)}") from None
     return 0
+
+
+def resume_seed(seed: int, num_timesteps: int) -> int:
+    """The seed of a run resumed after ``num_timesteps`` steps: fresh env and action draws
+    (not the run's start again), the same ones every time that checkpoint is resumed.
+
+    :param seed: the run's seed
+    :param num_timesteps: steps done at the checkpoint
+    :return: a 32-bit seed
+    """
+    return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0])
 
 
 def _sidecar(checkpoint: Path, kind: str, extension: str) -> Path:
@@ -231,12 +277,22 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
     try:
         if config.resume is not None:
             checkpoint = resolve_resume(config.resume)
-            model = algo_cls.load(checkpoint, env=env, device=config.algo.device, print_system_info=False)
-            model.set_random_seed(seed)
+            trials = _trials_at(checkpoint)
+            try:
+                model = algo_cls.load(checkpoint, env=env, device=config.algo.device, print_system_info=False)
+            except LOAD_ERRORS as exc:
+                if "spaces do not match" in str(exc):  # a model of another env: not a damaged file
+                    raise
+                raise ConfigError(
+                    "resume", f"expected a readable model file, found {checkpoint}: {_one_line(exc)}"
+                ) from None
+            # fresh draws (env placements, actions), seeded from (seed, steps done); this also
+            # seeds the env's next reset, which the first learn() call makes
+            model.set_random_seed(resume_seed(seed, model.num_timesteps))
             buffer = _sidecar(checkpoint, "replay_buffer_", "pkl")
             if buffer.is_file() and hasattr(model, "load_replay_buffer"):
                 model.load_replay_buffer(buffer)
-            return model, _trials_at(checkpoint)
+            return model, trials
         model = algo_cls(
             config.algo.policy,
             env,
@@ -246,6 +302,8 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
             policy_kwargs=copy.deepcopy(config.algo.policy_kwargs) or None,
             **copy.deepcopy(config.algo.kwargs),
         )
+    except ConfigError:
+        raise
     except (ValueError, TypeError, AssertionError) as exc:
         key = "resume" if config.resume is not None else "algo"
         text = " ".join(str(exc).split()) or type(exc).__name__
@@ -290,7 +348,12 @@ def build_callbacks(
         if checkpoint is not None:
             state = _sidecar(checkpoint, "unification_", "npz")
             if state.is_file():
-                unification.load(state)
+                try:
+                    unification.load(state)
+                except LOAD_ERRORS as exc:
+                    raise ConfigError(
+                        "resume", f"expected a readable unification state, found {state}: {_one_line(exc)}"
+                    ) from None
         callbacks.append(unification)
         named["unification"] = unification
     counter = TrialCounter(initial_trials)
@@ -416,14 +479,16 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
             f"{run_config.env.id} -> {run_dir}",
             flush=True,
         )
-        model.learn(
-            total_timesteps=steps,
-            callback=CallbackList(callbacks),
-            log_interval=run_config.logging.log_interval,
-            reset_num_timesteps=checkpoint is None,
-            progress_bar=False,
-        )
-        status = "completed"
+        interrupt = StopTrainingOnInterrupt(PROG)
+        with interrupt.catching_sigint():
+            model.learn(
+                total_timesteps=steps,
+                callback=CallbackList([*callbacks, interrupt]),
+                log_interval=run_config.logging.log_interval,
+                reset_num_timesteps=checkpoint is None,
+                progress_bar=False,
+            )
+        status = "interrupted" if interrupt.interrupted else "completed"
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
