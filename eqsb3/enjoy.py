@@ -10,8 +10,11 @@ The model class comes from the run's config.yaml (``algo.name``), the env from i
 ``env.id`` and ``env.kwargs``. The episodes are measured by the same protocol as training's
 evaluations (:mod:`eqsb3.evaluation`): ``--deterministic`` (the default) is the greedy rule,
 ``--stochastic`` the algorithm's own draw (for EQ the Boltzmann rule of eq. 27), seeded.
-``--video`` records the envs' ``rgb_array`` rendering with imageio (the ``video`` extra:
-``pip install 'eqsb3[video]'``; ``.mp4`` also needs its ``imageio-ffmpeg``).
+A model file that cannot be read (truncated, corrupted, or an EQ model holding a pickle:
+``EQ.load`` never unpickles unless ``--allow-pickle`` is given) is reported as one line
+naming the file, exit status 2. ``--video`` records the envs' ``rgb_array`` rendering
+with imageio (the ``video`` extra: ``pip install 'eqsb3[video]'``; ``.mp4`` also needs its
+``imageio-ffmpeg``).
 """
 
 from __future__ import annotations
@@ -28,7 +31,9 @@ import gymnasium as gym
 import numpy as np
 
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm
+from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate, make_eval_env
+from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.enjoy"
 VIDEO_FORMATS = (".gif", ".mp4")
@@ -137,6 +142,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed of the placements and draws (default: 0)")
     parser.add_argument("--video", metavar="FILE", help="record the episodes to a .gif or .mp4 file")
     parser.add_argument("--fps", type=int, default=10, help="video frames per second (default: 10)")
+    parser.add_argument(
+        "--allow-pickle",
+        action="store_true",
+        help="EQ: also load a model saved in SB3's pickled format; unpickling runs any code the "
+        "file holds, so only for a file you trust",
+    )
     return parser
 
 
@@ -144,7 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.enjoy``.
 
     :param argv: command-line arguments (default ``sys.argv[1:]``)
-    :return: exit status: 0, or 2 on a usage error
+    :return: exit status: 0, or 2 on a usage error or a model file that cannot be read
     """
     args = build_parser().parse_args(argv)
     try:
@@ -163,7 +174,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     import eqsb3  # noqa: F401  (registers the paper's envs)
 
-    model = algo_cls.load(model_path, device=config.algo.device)
+    try:
+        extra = {"allow_pickle": True} if args.allow_pickle and issubclass(algo_cls, EQ) else {}
+        model = algo_cls.load(model_path, device=config.algo.device, **extra)
+    except LOAD_ERRORS as exc:
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        if not text.startswith(str(model_path)):
+            text = f"{model_path}: {text}"
+        print(f"{PROG}: error: --model: expected a readable model file, found {text}", file=sys.stderr)
+        return 2
     wrapper = FrameRecorder if args.video is not None else None
     env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
     rule = "greedy" if args.deterministic else "stochastic"

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import io
+import pathlib
 import warnings
+from collections.abc import Iterable
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -12,6 +15,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import save_to_zip_file
 from stable_baselines3.common.type_aliases import (
     GymEnv,
     MaybeCallback,
@@ -23,6 +27,7 @@ from stable_baselines3.common.type_aliases import (
 from stable_baselines3.common.vec_env import VecEnv
 
 from eqsb3 import basis as bf
+from eqsb3 import serialization as ser
 from eqsb3.policies import RBFPolicy
 
 SelfEQ = TypeVar("SelfEQ", bound="EQ")
@@ -197,6 +202,95 @@ class EQ(OffPolicyAlgorithm):
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []
+
+    # ------------------------------------------------------------------ saving
+    def save(
+        self,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        exclude: Iterable[str] | None = None,
+        include: Iterable[str] | None = None,
+    ) -> None:
+        """SB3's ``save`` (the same zip: ``data``, ``policy.pth``, ``system_info.txt``), with the
+        spaces, the learning rate and the policy class as JSON descriptions instead of pickles.
+        ``lr_schedule`` is not stored: loading rebuilds it from ``learning_rate``, as SB3 does.
+
+        A learning rate that is a custom callable (not a float or SB3's constant or linear
+        schedule) cannot be described: it is pickled as SB3 would, with a warning, and
+        :meth:`load` then needs ``allow_pickle=True`` or ``custom_objects``.
+        """
+        excluded = set(exclude or ()) | set(self._excluded_save_params()) | {"policy", "lr_schedule"}
+        excluded -= set(include or ())
+        data = {key: value for key, value in self.__dict__.items() if key not in excluded}
+        for key in ("observation_space", "action_space"):
+            if key in data:
+                data[key] = ser.describe_space(data[key]) or data[key]
+        if "policy_class" in data:
+            data["policy_class"] = ser.describe_class(data["policy_class"], self.policy_aliases)
+        if "learning_rate" in data:
+            rate = ser.describe_schedule(data["learning_rate"])
+            if rate is None:
+                warnings.warn(
+                    "learning_rate is a custom callable: it is saved as a pickle, and EQ.load will "
+                    "need allow_pickle=True (or custom_objects={'learning_rate': ...})",
+                    stacklevel=2,
+                )
+            else:
+                data["learning_rate"] = rate
+        save_to_zip_file(path, data=data, params=self.get_parameters(), pytorch_variables=None)
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfEQ],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        allow_pickle: bool = False,
+        **kwargs: Any,
+    ) -> SelfEQ:
+        """SB3's ``load``, without unpickling anything from the file unless ``allow_pickle``.
+
+        The archive is checked whole first (checksums, tensors with ``weights_only=True``).
+        Fields described as JSON (:meth:`save`) are built from their description; the policy
+        class must be a known alias or an ``RBFPolicy`` subclass of an imported module. The
+        stored ``lr_schedule`` of older files is skipped (rebuilt from ``learning_rate``).
+
+        :param allow_pickle: unpickle fields stored as cloudpickle payloads (SB3's format, older
+            eqsb3 files, a custom learning-rate callable). Unpickling runs whatever code the
+            file holds: allow it only for files you trust (then ``save`` again to get a file
+            that needs no pickle). ``custom_objects`` replaces a field without unpickling it.
+        :raises ModelFileError: (one line, naming the file) when the file is damaged or holds
+            a pickled field that was not allowed (the message names the field)
+        """
+        name = ser.source_name(path)
+        data = ser.read_model_data(path)
+        safe: dict[str, Any] = {"lr_schedule": None, **(custom_objects or {})}
+        for key, value in data.items():
+            if key in safe:
+                continue
+            if ser.is_described(value):
+                try:
+                    safe[key] = ser.build(value, cls.policy_aliases, RBFPolicy)
+                except (KeyError, TypeError, ValueError) as exc:
+                    text = " ".join(str(exc).split())
+                    message = f"{name}: field {key!r} has a bad description ({text})"
+                    raise ser.ModelFileError(message) from None
+            elif ser.is_pickled(value) and not allow_pickle:
+                raise ser.ModelFileError(
+                    f"{name}: field {key!r} is a pickle (SB3's format), and unpickling runs any code the "
+                    "file holds: pass allow_pickle=True only for a file you trust"
+                )
+        return super().load(
+            path,
+            env=env,
+            device=device,
+            custom_objects=safe,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
 
     # ------------------------------------------------------------------ acting
     def _features_of(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -46,14 +46,11 @@ import dataclasses
 import json
 import math
 import os
-import pickle
 import shutil
 import signal
 import sys
 import threading
 import time
-import zipfile
-import zlib
 from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
@@ -87,6 +84,7 @@ from eqsb3.config import (
     resolve_resume,
 )
 from eqsb3.evaluation import EvaluationResult, TrialEvalCallback, make_eval_env, time_limit_of
+from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.train"
 EXIT_CONFIG_ERROR = 2
@@ -191,21 +189,6 @@ def make_env(config: Config, seed: int) -> VecEnv:
         env_kwargs=config.env.kwargs,
         vec_env_cls=vec_env_cls,
     )
-
-
-#: What reading a damaged model file can raise (SB3's loader, zipfile, torch, EQ's checks).
-LOAD_ERRORS = (
-    ValueError,
-    KeyError,
-    TypeError,
-    OSError,
-    EOFError,
-    RuntimeError,
-    AssertionError,
-    pickle.UnpicklingError,
-    zipfile.BadZipFile,
-    zlib.error,
-)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -145,9 +145,9 @@ def test_saved_zip_needs_no_cloudpickle_for_eq_data(tmp_path: Path, monkeypatch:
     with zipfile.ZipFile(tmp_path / "eq.zip") as archive:
         data = json.loads(archive.read("data"))
         names = archive.namelist()
-    # everything that is pickled is SB3's own (spaces, schedule, policy class), none of it EQ's
+    # nothing is pickled: the spaces, the learning rate and the policy class are JSON too
     pickled = {k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v}
-    assert pickled <= {"policy_class", "observation_space", "action_space", "lr_schedule"}, pickled
+    assert not pickled, pickled
     for key in ("temperature", "gamma", "policy_kwargs", "learning_rate"):
         assert key in data and key not in pickled
     assert data["policy_kwargs"]["width_scale"] == 1.2 and data["policy_kwargs"]["grid"] == [4, 4]
