@@ -5,7 +5,8 @@ from __future__ import annotations
 import io
 import json
 import os
-from typing import Any, Literal
+import time
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -38,7 +39,8 @@ class UnificationCallback(BaseCallback):
     Logs ``eq/n_basis`` and ``eq/merges`` (cumulative) to the SB3 logger and, when a
     TensorBoard output is configured and ``log_figure`` is on, the figure
     ``eq/basis_allocation`` (centres, 1-sigma ellipses, coloured by greedy action, over the
-    greedy action map) at the start of training, after every merge and at the end.
+    greedy action map) at the start of training, after merges (at most
+    :attr:`figure_time_share` of the wall time goes to drawing) and at the end.
 
     :param a: weight of the K-L information number in eq. 16 (paper: 1)
     :param b: weight of the Mahalanobis distance in eq. 16 (paper: 0.5)
@@ -55,6 +57,10 @@ class UnificationCallback(BaseCallback):
     :param log_figure: draw the basis allocation to TensorBoard
     :param verbose: 1 prints every merge
     """
+
+    #: the largest share of the training's wall time spent drawing allocation figures after
+    #: merges (the first and the final figure are always drawn)
+    figure_time_share: ClassVar[float] = 0.02
 
     def __init__(
         self,
@@ -92,6 +98,11 @@ class UnificationCallback(BaseCallback):
         self.t = 0
         #: merges done so far (cumulative over learn() calls)
         self.n_merges = 0
+        #: allocation figures written, and the seconds spent drawing and writing them
+        self.n_figures = 0
+        self.figure_seconds = 0.0
+        self._figure_clock: float | None = None  # when the first figure was drawn
+        self._figure_pending = False
 
     # ------------------------------------------------------------------ SB3 hooks
     def _on_training_start(self) -> None:
@@ -103,7 +114,7 @@ class UnificationCallback(BaseCallback):
             self.S = np.zeros((n, n))  # eq. 17
         self.logger.record("eq/n_basis", n)
         self.logger.record("eq/merges", self.n_merges)
-        self._draw()
+        self._draw(force=True)
 
     def _on_step(self) -> bool:
         if self.count_on == "reward":
@@ -172,13 +183,33 @@ class UnificationCallback(BaseCallback):
             print(f"EQ unification at step {self.num_timesteps}: merged {n} and {m}, {policy.n_basis} left")
         self._draw()
 
-    def _on_training_end(self) -> None:
-        self._draw()  # the final allocation
+    def _on_rollout_end(self) -> None:
+        if self._figure_pending:
+            self._draw()  # a merge the time budget held back
 
-    def _draw(self) -> None:
+    def _on_training_end(self) -> None:
+        self._draw(force=True)  # the final allocation
+
+    def _draw(self, force: bool = False) -> None:
+        """Write the basis allocation to TensorBoard now, and close the figure.
+
+        The figure goes straight to the TensorBoard outputs (not through ``logger.record``,
+        where a figure replaced before the next dump would never be closed), so at most one
+        figure is open at a time. Drawings after merges are limited to
+        :attr:`figure_time_share` of the training's wall time: a merge that comes while the
+        budget is spent is drawn later (at a rollout end or the next merge) with the basis as
+        it then is. The first and the final allocation are always drawn (``force``).
+        """
         if not self.log_figure:
             return
-        if not any(isinstance(f, TensorBoardOutputFormat) for f in self.logger.output_formats):
+        outputs = [f for f in self.logger.output_formats if isinstance(f, TensorBoardOutputFormat)]
+        if not outputs:
+            return
+        started = time.perf_counter()
+        if self._figure_clock is None:
+            self._figure_clock = started
+        if not force and self.figure_seconds > self.figure_time_share * (started - self._figure_clock):
+            self._figure_pending = True
             return
         from eqsb3.plotting import plot_basis_allocation
 
@@ -189,9 +220,17 @@ class UnificationCallback(BaseCallback):
             action_names=metadata.get("action_names"),
             axis_labels=metadata.get("observation_names"),
         )
-        self.logger.record(
-            "eq/basis_allocation", Figure(fig, close=True), exclude=("stdout", "log", "json", "csv")
-        )
+        key, excluded = "eq/basis_allocation", ("stdout", "log", "json", "csv")
+        try:
+            for output in outputs:
+                output.write({key: Figure(fig, close=False)}, {key: excluded}, self.num_timesteps)
+        finally:
+            import matplotlib.pyplot as plt  # imported by eqsb3.plotting, which set the backend
+
+            plt.close(fig)
+        self._figure_pending = False
+        self.n_figures += 1
+        self.figure_seconds += time.perf_counter() - started
 
     # ------------------------------------------------------------------ persistence
     def state_dict(self) -> dict[str, Any]:

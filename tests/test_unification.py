@@ -185,3 +185,25 @@ def test_policy_save_load_round_trip_after_merges(tmp_path: Path) -> None:
     assert loaded.n_basis == model.policy.n_basis
     obs = np.random.default_rng(1).uniform(0, 1, size=(32, 2))
     np.testing.assert_array_equal(loaded.q_values(obs), model.policy.q_values(obs))
+
+
+@pytest.mark.parametrize("share", [0.0, float("inf")])
+def test_allocation_figures_are_written_and_closed(share: float, tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    env = make_vec_env(lambda: make_walk(goal=0.6), n_envs=1, seed=0)
+    model = EQ("RBFPolicy", env, policy_kwargs=dict(grid=(4, 4), width_scale=1.2), seed=0)
+    model.set_logger(configure(str(tmp_path), ["tensorboard"]))
+    cb = UnificationCallback(count_on="step", beta=0.1)
+    cb.figure_time_share = share  # 0: only the first and the final figure; inf: one per merge
+    open_before = len(plt.get_fignums())
+    model.learn(1200, callback=cb)
+    model.logger.close()
+    assert cb.n_merges >= 5
+    assert len(plt.get_fignums()) == open_before  # every figure was closed
+    assert cb.n_figures == (2 if share == 0.0 else cb.n_merges + 2)
+    assert cb.figure_seconds > 0
+    acc = EventAccumulator(str(tmp_path), size_guidance={"images": 0})
+    acc.Reload()
+    assert len(acc.Images("eq/basis_allocation")) == cb.n_figures
