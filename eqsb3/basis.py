@@ -205,7 +205,9 @@ def boltzmann(u: np.ndarray, temperature: float) -> np.ndarray:
     return z / z.sum(axis=-1, keepdims=True)  # eq. 27
 
 
-def sample_boltzmann(u: np.ndarray, temperature: float, rng: np.random.Generator) -> np.ndarray:
+def sample_boltzmann(
+    u: np.ndarray, temperature: float, rng: np.random.Generator, gumbel: np.ndarray | None = None
+) -> np.ndarray:
     """Draw one action per row from the Boltzmann distribution of eq. 27.
 
     Uses the Gumbel-max identity: ``argmax_a (U(x, a) / T + G_a)`` with i.i.d. standard Gumbel
@@ -215,9 +217,11 @@ def sample_boltzmann(u: np.ndarray, temperature: float, rng: np.random.Generator
     :param u: utilities, shape (B, K)
     :param temperature: ``T > 0``
     :param rng: the random generator to draw from
+    :param gumbel: standard Gumbel noise of ``u``'s shape drawn beforehand (then ``rng`` is unused)
     :return: action indices, shape (B,)
     """
-    return (u * (1.0 / temperature) + rng.gumbel(size=u.shape)).argmax(axis=1)  # eq. 27
+    noise = rng.gumbel(size=u.shape) if gumbel is None else gumbel
+    return (u * (1.0 / temperature) + noise).argmax(axis=1)  # eq. 27
 
 
 # ------------------------------------------------------------------------ unification

@@ -163,6 +163,10 @@ class EQ(OffPolicyAlgorithm):
         self._cache_version = -1
         self._cache_b: np.ndarray | None = None
         self._cache_phi: np.ndarray | None = None
+        # Gumbel noise of the Boltzmann draws, a block of rollout_steps steps from _gumbel_rng
+        self._gumbel_block = np.zeros((0,))
+        self._gumbel_rng: np.random.Generator | None = None
+        self._gumbel_next = 0
         if _init_setup_model:
             self._setup_model()
 
@@ -191,6 +195,9 @@ class EQ(OffPolicyAlgorithm):
             "_cache_b",
             "_cache_phi",
             "_cache_version",
+            "_gumbel_block",
+            "_gumbel_rng",
+            "_gumbel_next",
             "_last_obs",
             "_last_original_obs",
             "_last_episode_starts",
@@ -327,8 +334,24 @@ class EQ(OffPolicyAlgorithm):
         """Boltzmann action selection (eq. 27) straight from the policy's numpy views."""
         assert isinstance(self._last_obs, np.ndarray)
         b, phi = self._features_of(self._last_obs)
-        action = self.policy.select_actions(self.policy.utilities(b, phi), deterministic=False)
+        u = self.policy.utilities(b, phi)
+        action = self.policy.select_actions(u, deterministic=False, gumbel=self._next_gumbel(u.shape))
         return action, action
+
+    def _next_gumbel(self, shape: tuple[int, ...]) -> np.ndarray:
+        """The next step's Gumbel noise for the Boltzmann draw (eq. 27), from ``policy.rng``.
+
+        Drawn ``rollout_steps`` steps at a time: the same numbers in the same order as one
+        draw per step (numpy fills arrays in order), at a fraction of the per-call cost. A new
+        generator (``reseed``, ``set_random_seed``) or a new shape starts a new block.
+        """
+        rng = self.policy.rng
+        block = self._gumbel_block
+        if self._gumbel_rng is not rng or self._gumbel_next >= len(block) or block.shape[1:] != shape:
+            block = self._gumbel_block = rng.gumbel(size=(self.rollout_steps, *shape))
+            self._gumbel_rng, self._gumbel_next = rng, 0
+        self._gumbel_next += 1
+        return block[self._gumbel_next - 1]
 
     # ------------------------------------------------------------------ learning
     def _store_transition(
@@ -356,7 +379,7 @@ class EQ(OffPolicyAlgorithm):
         self._last_obs = new_obs
         b_next, phi_next = self._features_of(new_obs)
         discounts = [self.gamma] * len(dones)
-        if dones.any():
+        if np.count_nonzero(dones):
             b_next, phi_next = b_next.copy(), phi_next.copy()
             for i in np.flatnonzero(dones):
                 # terminal transitions do not bootstrap; time-limit truncations do

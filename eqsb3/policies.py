@@ -293,6 +293,17 @@ class RBFPolicy(BasePolicy):
             b = bf.rectangular_activations(x, self.low_np, self.high_np, self.space_high_np)  # eq. 4
             return b, bf.normalize_activations(b)  # eq. 10
         # this runs once per step: in-place ufuncs keep it to a few numpy calls
+        if self._diagonal and x.shape[0] == 1:
+            # one observation (a step of one env): the same arithmetic on (N, d), bit for bit
+            diff = x[0] - self.mu_np
+            np.multiply(diff, diff, out=diff)
+            np.multiply(diff, self._half_inv_var, out=diff)
+            z1 = np.add.reduce(diff, axis=1)  # -d^2 / 2, eq. 15
+            b1 = np.exp(z1)  # eq. 5
+            total1 = np.add.reduce(b1)
+            if total1 > 1e-250:
+                return b1[None], (b1 / total1)[None]  # eq. 10
+            return b1[None], bf.normalized_gaussian_activations(-2.0 * z1[None])  # eq. 10
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
             np.multiply(diff, diff, out=diff)
@@ -325,11 +336,14 @@ class RBFPolicy(BasePolicy):
         """Boltzmann action probabilities ``p(x, a)`` (eq. 27), shape (B, K)."""
         return bf.boltzmann(self.q_values(obs), self.temperature)  # eq. 27
 
-    def select_actions(self, u: np.ndarray, deterministic: bool) -> np.ndarray:
-        """Greedy argmax, or a Boltzmann draw with temperature T (eq. 27), per row of ``u``."""
+    def select_actions(
+        self, u: np.ndarray, deterministic: bool, gumbel: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Greedy argmax, or a Boltzmann draw with temperature T (eq. 27), per row of ``u``
+        (from :attr:`rng`, or from Gumbel noise ``gumbel`` drawn from it beforehand)."""
         if deterministic:
             return u.argmax(axis=1)
-        return bf.sample_boltzmann(u, self.temperature, self.rng)  # eq. 27
+        return bf.sample_boltzmann(u, self.temperature, self.rng, gumbel)  # eq. 27
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         assert isinstance(observation, th.Tensor)
