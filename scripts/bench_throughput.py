@@ -3,14 +3,20 @@
 Measures, on the same env (the ball task by default):
 
 - ``random``: SB3's off-policy step loop acting at random with no training (DQN before
-  ``learning_starts``, ``train_freq=1``): close to the ceiling of any SB3 algorithm here;
-- ``eq``: EQ with 16 Gaussians (4 x 4) and the unification callback, through ``learn()``;
+  ``learning_starts``) with EQ's rollout chunking, ``train_freq=(EQ.rollout_steps, "step")``
+  (128-step ``collect_rollouts`` calls): the ceiling of any SB3 off-policy algorithm here;
+- ``eq``: EQ with 16 Gaussians (4 x 4) and the unification callback (the paper's settings),
+  through ``learn()``;
+- ``eq_no_callback``: the same EQ without the callback, and ``eq_no_merge``: with a
+  callback that never merges (``threshold=inf``: ``S`` is kept up to date, the basis stays
+  at 16), for the callback's own per-step cost, ``1/eq_no_merge - 1/eq_no_callback``;
 - ``dqn``: SB3 DQN with ``train_freq=1`` (one gradient step per env step);
-- ``eq_x8``: EQ as above on 8 vectorized envs (DummyVecEnv), steps counted over all envs.
+- ``eq_x8``: EQ as ``eq`` on 8 vectorized envs (DummyVecEnv), steps counted over all envs.
 
 Each measurement is repeated ``--repeats`` times, interleaved so that load on the machine
 hits all of them alike, and the median is reported. Prints the ratios and, with
-``--output``, writes them as a markdown table.
+``--output``, writes them as a markdown table. The ratios are only meaningful on a quiet
+machine.
 
 Usage: ``python scripts/bench_throughput.py [--steps 20000] [--repeats 3] [--output FILE]``
 """
@@ -35,12 +41,16 @@ from eqsb3 import EQ, UnificationCallback
 TARGETS = {"eq / random": 0.85, "eq / dqn": 15.0, "eq_x8 / eq": 3.0}
 
 
-def steps_per_second(build: Callable[[], tuple[object, object]], steps: int) -> float:
-    """Build a model (and its callback), then time ``learn(steps)``."""
+def steps_per_second(build: Callable[[], tuple[object, object]], steps: int) -> tuple[float, float]:
+    """Build a model (and its callback), then time ``learn(steps)``.
+
+    :return: steps per second of wall time, and of this process's CPU time (less sensitive
+        to other jobs on a shared machine; both loops are single-threaded)
+    """
     model, callback = build()
-    start = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     model.learn(steps, callback=callback)  # type: ignore[attr-defined]
-    return steps / (time.perf_counter() - start)
+    return steps / (time.perf_counter() - wall), steps / (time.process_time() - cpu)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,46 +66,66 @@ def main(argv: list[str] | None = None) -> int:
     def vec(n: int = 1) -> object:
         return make_vec_env(args.env, n_envs=n, seed=0)
 
-    def eq(n: int) -> Callable[[], tuple[object, object]]:
+    def eq(
+        n: int, callback: Callable[[], object | None] = UnificationCallback
+    ) -> Callable[[], tuple[object, object]]:
         return lambda: (
             EQ("RBFPolicy", vec(n), policy_kwargs=dict(basis="gaussian", grid=(4, 4)), seed=0),
-            UnificationCallback(),
+            callback(),
         )
 
+    chunk = (EQ.rollout_steps, "step")  # the same collect_rollouts chunks as EQ
     builds: dict[str, tuple[Callable[[], tuple[object, object]], int]] = {
         "random": (
-            lambda: (DQN("MlpPolicy", vec(), learning_starts=10**9, train_freq=1, seed=0), None),
+            lambda: (DQN("MlpPolicy", vec(), learning_starts=10**9, train_freq=chunk, seed=0), None),
             args.steps,
         ),
         "eq": (eq(1), args.steps),
+        "eq_no_callback": (eq(1, lambda: None), args.steps),
+        "eq_no_merge": (eq(1, lambda: UnificationCallback(threshold=float("inf"))), args.steps),
         "dqn": (
             lambda: (DQN("MlpPolicy", vec(), learning_starts=0, train_freq=1, seed=0), None),
             args.dqn_steps,
         ),
         "eq_x8": (eq(8), args.steps),
     }
-    results: dict[str, list[float]] = {name: [] for name in builds}
+    results: dict[str, list[tuple[float, float]]] = {name: [] for name in builds}
     for _ in range(args.repeats):
         for name, (build, steps) in builds.items():
             results[name].append(steps_per_second(build, steps))
-    med = {name: statistics.median(values) for name, values in results.items()}
-    ratios = {
-        "eq / random": med["eq"] / med["random"],
-        "eq / dqn": med["eq"] / med["dqn"],
-        "eq_x8 / eq": med["eq_x8"] / med["eq"],
-    }
+    wall = {name: statistics.median(v[0] for v in values) for name, values in results.items()}
+    cpu = {name: statistics.median(v[1] for v in values) for name, values in results.items()}
+
+    def ratios(med: dict[str, float]) -> dict[str, float]:
+        return {
+            "eq / random": med["eq"] / med["random"],
+            "eq / dqn": med["eq"] / med["dqn"],
+            "eq_x8 / eq": med["eq_x8"] / med["eq"],
+        }
+
+    def callback_us(med: dict[str, float]) -> float:
+        return 1e6 * (1.0 / med["eq_no_merge"] - 1.0 / med["eq_no_callback"])
+
+    by_wall, by_cpu = ratios(wall), ratios(cpu)
     lines = [
         f"# Throughput on {args.env} (median of {args.repeats}, env steps/s)",
         "",
-        "| loop | steps/s |",
-        "| --- | ---: |",
-        *[f"| {name} | {value:,.0f} |" for name, value in med.items()],
+        f"Command: `python scripts/bench_throughput.py --steps {args.steps} --repeats {args.repeats}"
+        f" --dqn-steps {args.dqn_steps}`",
         "",
-        "| ratio | measured | target | met |",
-        "| --- | ---: | ---: | :---: |",
+        "| loop | steps/s (wall) | steps/s (CPU) |",
+        "| --- | ---: | ---: |",
+        *[f"| {name} | {wall[name]:,.0f} | {cpu[name]:,.0f} |" for name in builds],
+        "",
+        "Unification callback's own cost per step (1/eq_no_merge - 1/eq_no_callback): "
+        f"{callback_us(wall):.1f} µs (wall), {callback_us(cpu):.1f} µs (CPU)",
+        "",
+        "| ratio | wall | CPU | target | met (wall) |",
+        "| --- | ---: | ---: | ---: | :---: |",
         *[
-            f"| {name} | {value:.2f} | >= {TARGETS[name]:g} | {'yes' if value >= TARGETS[name] else 'NO'} |"
-            for name, value in ratios.items()
+            f"| {name} | {value:.2f} | {by_cpu[name]:.2f} | >= {TARGETS[name]:g} | "
+            f"{'yes' if value >= TARGETS[name] else 'NO'} |"
+            for name, value in by_wall.items()
         ],
     ]
     emit(lines, args.output)
