@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -14,11 +15,19 @@ from eqsb3 import EQ, RBFPolicy
 
 
 def tabular_q_learning(
-    transitions: list[tuple], edges: list[np.ndarray], n_actions: int, alpha: float, gamma: float
+    transitions: list[tuple],
+    edges: list[np.ndarray],
+    n_actions: int,
+    alpha: float | Sequence[float],
+    gamma: float,
 ) -> np.ndarray:
-    """Plain tabular Q-learning (eqs. 1-2) on a grid with half-open cells, written from scratch."""
+    """Plain tabular Q-learning (eqs. 1-2) on a grid with half-open cells, written from scratch.
+
+    ``alpha`` is one learning rate, or one per transition.
+    """
     shape = tuple(len(e) - 1 for e in edges)
     q = np.zeros((*shape, n_actions))
+    alphas = [alpha] * len(transitions) if isinstance(alpha, float | int) else list(alpha)
 
     def cell(x: np.ndarray) -> tuple[int, ...]:
         # half-open [e_k, e_k+1); the upper bound of the space belongs to the last cell
@@ -27,17 +36,20 @@ def tabular_q_learning(
             for e, v in zip(edges, x, strict=True)
         )
 
-    for x, a, r, x_next, terminated, _truncated in transitions:
+    for (x, a, r, x_next, terminated, _truncated), rate in zip(transitions, alphas, strict=True):
         s, s_next = cell(x), cell(x_next)
         future = 0.0 if terminated else gamma * q[s_next].max()  # a truncation still bootstraps
-        q[(*s, a)] += alpha * (r + future - q[(*s, a)])  # eq. 1
+        q[(*s, a)] += rate * (r + future - q[(*s, a)])  # eq. 1
     return q.reshape(-1, n_actions)
 
 
 @pytest.mark.parametrize("n_envs", [1, 4])
 def test_rectangular_eq_is_tabular_q_learning(n_envs: int) -> None:
     log: list[tuple] = []
-    env = make_vec_env(lambda: Recorder(make_walk(max_steps=25), log), n_envs=n_envs, seed=3)
+    # long steps, a near goal: hundreds of rewarded transitions, most of the table learned
+    env = make_vec_env(
+        lambda: Recorder(make_walk(max_steps=25, step=0.25, goal=0.5), log), n_envs=n_envs, seed=3
+    )
     model = EQ(
         "RBFPolicy",
         env,
@@ -50,10 +62,32 @@ def test_rectangular_eq_is_tabular_q_learning(n_envs: int) -> None:
     model.learn(4000)
     assert len(log) == 4000
     assert any(t[4] for t in log) and any(t[5] for t in log)  # both episode ends occur
+    assert sum(t[2] for t in log) >= 100
     edges = [np.linspace(0.0, 1.0, 5)] * 2
     q = tabular_q_learning(log, edges, 5, alpha=0.25, gamma=0.99)
-    assert np.abs(q).max() > 0.1  # something was learned
+    assert np.count_nonzero(q) >= 25 and np.abs(q).max() > 0.1  # much of the table was learned
     np.testing.assert_array_equal(np.asarray(model.policy.weights), q)  # to the last bit
+
+
+@pytest.mark.parametrize("n_envs", [1, 4])
+def test_a_learning_rate_schedule_is_followed_step_by_step(n_envs: int) -> None:
+    from stable_baselines3.common.utils import LinearSchedule
+
+    log: list[tuple] = []
+    env = make_vec_env(
+        lambda: Recorder(make_walk(max_steps=25, step=0.25, goal=0.5), log), n_envs=n_envs, seed=2
+    )
+    schedule = LinearSchedule(0.5, 0.05, 1.0)
+    model = EQ(
+        "RBFPolicy", env, learning_rate=schedule, policy_kwargs=dict(basis="rectangular", grid=(4, 4)), seed=0
+    )
+    total = 2000
+    model.learn(total)
+    # SB3's progress remaining when vector step k (0-based) is learned: 1 - k * n_envs / total
+    alphas = [0.5 + (0.05 - 0.5) * ((i // n_envs) * n_envs / total) for i in range(len(log))]
+    q = tabular_q_learning(log, [np.linspace(0.0, 1.0, 5)] * 2, 5, alpha=alphas, gamma=0.99)
+    assert sum(t[2] for t in log) >= 50
+    np.testing.assert_allclose(np.asarray(model.policy.weights), q, rtol=1e-12, atol=1e-15)
 
 
 def _one_step_model(terminal: bool, normalize_output: bool = False) -> tuple[EQ, ScriptedObsEnv]:
