@@ -304,3 +304,61 @@ def test_resume_picks_the_newest_complete_checkpoint(tmp_path: Path) -> None:
     for steps in (100, 2000):  # the 30000 one has no .json: it was cut short
         (checkpoints / f"model_{steps}_steps.json").write_text("{}")
     assert resolve_resume(str(tmp_path)) == checkpoints / "model_2000_steps.zip"
+
+
+def test_kill_9_mid_run_then_resume_from_the_last_checkpoint(tmp_path: Path) -> None:
+    args = [
+        "--config",
+        "ball_eq",
+        "--log-dir",
+        str(tmp_path / "a"),
+        *sets("budget.n_episodes=null", "budget.n_timesteps=100000000", "logging.progress_bar=false"),
+        *sets("callbacks.evaluation.enabled=false", "callbacks.checkpoint.save_freq=1000"),
+    ]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "eqsb3.train", *args],
+        cwd=tmp_path,
+        env=cli_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        done: list[Path] = []
+        while time.monotonic() < deadline and len(done) < 3 and proc.poll() is None:
+            time.sleep(0.05)
+            done = list(tmp_path.glob("a/ball_eq/*/checkpoints/model_*_steps.json"))
+        assert len(done) >= 3, proc.stderr.read() if proc.poll() is not None else "no checkpoints"  # type: ignore[union-attr]
+        proc.kill()  # SIGKILL: no handler runs, nothing is saved on the way out
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == -signal.SIGKILL
+    (run_dir,) = run_dirs(tmp_path / "a")
+    assert json.loads((run_dir / "status.json").read_text())["status"] == "running"  # it never finished
+    assert not (run_dir / "model.zip").exists()
+    complete = sorted(
+        (p.with_suffix(".zip") for p in (run_dir / "checkpoints").glob("model_*_steps.json")),
+        key=lambda p: int(p.stem.split("_")[1]),
+    )
+    at = json.loads(complete[-1].with_suffix(".json").read_text())
+    steps = at["timesteps"] + 3000
+    resumed = run_cli(
+        "eqsb3.train",
+        ["--resume", str(run_dir), "--log-dir", str(tmp_path / "b"), *sets(f"budget.n_timesteps={steps}")],
+        tmp_path,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    (again,) = run_dirs(tmp_path / "b")
+    status = json.loads((again / "status.json").read_text())
+    assert status["status"] == "completed" and status["timesteps"] == steps
+    from eqsb3.config import resolve_resume
+
+    assert resolve_resume(str(run_dir)) == complete[-1]  # the newest complete checkpoint
+    progress = (again / "progress.csv").read_text().splitlines()
+    column = progress[0].split(",").index("time/total_timesteps")
+    first = int(float(progress[1].split(",")[column]))
+    assert at["timesteps"] < first <= at["timesteps"] + 1000  # counting on from the checkpoint
+    assert status["trials"] >= at["trials"]
