@@ -191,22 +191,26 @@ def test_resume_restores_the_unification_state(eq_run: Path, tmp_path: Path) -> 
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
-def test_sigint_saves_a_loadable_model_and_exits_130(tmp_path: Path) -> None:
+def start_endless_training(log_dir: Path, cwd: Path, *overrides: str) -> subprocess.Popen[str]:
+    """``python -m eqsb3.train`` on ball_eq with a budget it never reaches, in the background."""
     args = [
-        "--config",
-        "ball_eq",
-        "--log-dir",
-        str(tmp_path),
+        *("--config", "ball_eq", "--log-dir", str(log_dir)),
         *sets("budget.n_episodes=null", "budget.n_timesteps=100000000", "logging.progress_bar=false"),
-        *sets("callbacks.evaluation.at_trials=null", "callbacks.checkpoint.enabled=false"),
+        *sets(*overrides),
     ]
-    proc = subprocess.Popen(
+    return subprocess.Popen(
         [sys.executable, "-m", "eqsb3.train", *args],
-        cwd=tmp_path,
+        cwd=cwd,
         env=cli_env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+    )
+
+
+def test_sigint_saves_a_loadable_model_and_exits_130(tmp_path: Path) -> None:
+    proc = start_endless_training(
+        tmp_path, tmp_path, "callbacks.evaluation.at_trials=null", "callbacks.checkpoint.enabled=false"
     )
     try:
         assert proc.stdout is not None
@@ -307,21 +311,8 @@ def test_resume_picks_the_newest_complete_checkpoint(tmp_path: Path) -> None:
 
 
 def test_kill_9_mid_run_then_resume_from_the_last_checkpoint(tmp_path: Path) -> None:
-    args = [
-        "--config",
-        "ball_eq",
-        "--log-dir",
-        str(tmp_path / "a"),
-        *sets("budget.n_episodes=null", "budget.n_timesteps=100000000", "logging.progress_bar=false"),
-        *sets("callbacks.evaluation.enabled=false", "callbacks.checkpoint.save_freq=1000"),
-    ]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "eqsb3.train", *args],
-        cwd=tmp_path,
-        env=cli_env(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
+    proc = start_endless_training(
+        tmp_path / "a", tmp_path, "callbacks.evaluation.enabled=false", "callbacks.checkpoint.save_freq=1000"
     )
     try:
         deadline = time.monotonic() + 120
