@@ -12,6 +12,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from eqsb3 import basis as bf
+from eqsb3 import serialization as ser
 
 BasisKind = Literal["gaussian", "rectangular"]
 
@@ -254,6 +255,33 @@ class RBFPolicy(BasePolicy):
             initial_value=self.initial_value,
         )
         return data
+
+    def save(self, path: str) -> None:
+        """SB3's policy file (``th.save`` of the state dict and the constructor parameters),
+        with the spaces as JSON descriptions, so that :meth:`load` needs no pickle."""
+        data = self._get_constructor_parameters()
+        for key in ("observation_space", "action_space"):
+            data[key] = ser.describe_space(data[key])
+        th.save({"state_dict": self.state_dict(), "data": data}, path)
+
+    @classmethod
+    def load(cls, path: str, device: th.device | str = "auto") -> RBFPolicy:  # type: ignore[override]
+        """Read a file written by :meth:`save` with ``torch.load(weights_only=True)``: tensors,
+        numbers, strings and containers only, never a pickle.
+
+        :raises ModelFileError: (one line, naming the file) when it cannot be read
+        """
+        try:
+            saved = th.load(path, map_location="cpu", weights_only=True)
+            data = dict(saved["data"])
+            for key in ("observation_space", "action_space"):
+                data[key] = ser.build(data[key], {}, object)
+            model = cls(**data)
+            model.load_state_dict(saved["state_dict"])
+        except Exception as exc:  # torch and the constructor raise many types for a bad file
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise ser.ModelFileError(f"{path}: not a readable RBFPolicy file ({first})") from None
+        return model
 
     # ------------------------------------------------------------------ basis state
     @property

@@ -27,9 +27,11 @@ import argparse
 import statistics
 import sys
 import time
+import timeit
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import torch as th
 from _report import emit  # scripts/_report.py, beside this script
 from stable_baselines3 import DQN
@@ -51,6 +53,18 @@ def steps_per_second(build: Callable[[], tuple[object, object]], steps: int) -> 
     wall, cpu = time.perf_counter(), time.process_time()
     model.learn(steps, callback=callback)  # type: ignore[attr-defined]
     return steps / (time.perf_counter() - wall), steps / (time.process_time() - cpu)
+
+
+def callback_parts(vec: Callable[[], object]) -> tuple[float, float]:
+    """The unification callback's ``on_step`` on a step without reward, and one update of
+    ``S`` (what a rewarded step adds), in µs, timed on a model with the 4 x 4 basis."""
+    model = EQ("RBFPolicy", vec(), policy_kwargs=dict(basis="gaussian", grid=(4, 4)), seed=0)
+    callback = UnificationCallback(threshold=float("inf"))
+    model.learn(256, callback=callback)
+    callback.locals.update(rewards=np.zeros(1, dtype=np.float32), dones=np.zeros(1, dtype=bool))
+    plain = min(timeit.repeat(callback.on_step, number=20_000, repeat=5)) / 20_000
+    update = min(timeit.repeat(callback.update, number=200, repeat=5)) / 200
+    return 1e6 * plain, 1e6 * update
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -107,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1e6 * (1.0 / med["eq_no_merge"] - 1.0 / med["eq_no_callback"])
 
     by_wall, by_cpu = ratios(wall), ratios(cpu)
+    plain_us, update_us = callback_parts(vec)
     lines = [
         f"# Throughput on {args.env} (median of {args.repeats}, env steps/s)",
         "",
@@ -118,7 +133,9 @@ def main(argv: list[str] | None = None) -> int:
         *[f"| {name} | {wall[name]:,.0f} | {cpu[name]:,.0f} |" for name in builds],
         "",
         "Unification callback's own cost per step (1/eq_no_merge - 1/eq_no_callback): "
-        f"{callback_us(wall):.1f} µs (wall), {callback_us(cpu):.1f} µs (CPU)",
+        f"{callback_us(wall):.1f} µs (wall), {callback_us(cpu):.1f} µs (CPU); in parts (best of 5): "
+        f"{plain_us:.2f} µs for `on_step` on a step without reward, {update_us:.0f} µs for the update "
+        "of `S` (eq. 18, 16 functions) on a rewarded one",
         "",
         "| ratio | wall | CPU | target | met (wall) |",
         "| --- | ---: | ---: | ---: | :---: |",

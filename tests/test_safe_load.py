@@ -217,3 +217,21 @@ def test_damaged_model_through_enjoy_and_resume_exit_2(eq_run: Path, tmp_path: P
         (line,) = proc.stderr.strip().splitlines()
         assert line.startswith("eqsb3.train: error: resume:") and str(target) in line, line
     assert not (tmp_path / "out").exists() or not list((tmp_path / "out").glob("*/*"))
+
+
+def test_a_policy_file_loads_without_unpickling(tmp_path: Path) -> None:
+    model, _ = saved_model(tmp_path)
+    model.policy.save(str(tmp_path / "policy.pth"))
+    th.load(tmp_path / "policy.pth", weights_only=True)  # plain tensors, numbers and strings
+    loaded = type(model.policy).load(str(tmp_path / "policy.pth"))
+    obs = np.random.default_rng(0).uniform(0, 1, size=(50, 2))
+    np.testing.assert_array_equal(loaded.q_values(obs), model.policy.q_values(obs))
+    # SB3's own policy file pickles the spaces: refused, and the payload never runs
+    marker = tmp_path / "payload-ran"
+    th.save(
+        {"state_dict": model.policy.state_dict(), "data": {"observation_space": Payload(marker)}},
+        tmp_path / "evil.pth",
+    )
+    with pytest.raises(ModelFileError, match=r"evil\.pth: not a readable RBFPolicy file"):
+        type(model.policy).load(str(tmp_path / "evil.pth"))
+    assert not marker.exists()
