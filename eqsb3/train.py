@@ -45,6 +45,7 @@ import copy
 import dataclasses
 import json
 import math
+import multiprocessing
 import os
 import shutil
 import signal
@@ -56,6 +57,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
@@ -181,14 +183,26 @@ def make_env(config: Config, seed: int) -> VecEnv:
     :param seed: the run's seed
     :return: the vectorized env
     """
-    vec_env_cls = SubprocVecEnv if config.env.vec_env == "subproc" else DummyVecEnv
+    subproc = config.env.vec_env == "subproc"
     return make_vec_env(
         config.env.id,
         n_envs=config.env.n_envs,
         seed=seed,
         env_kwargs=config.env.kwargs,
-        vec_env_cls=vec_env_cls,
+        vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv,
+        wrapper_class=WorkerIgnoresSigint if subproc else None,
     )
+
+
+class WorkerIgnoresSigint(gym.Wrapper):
+    """Makes a SubprocVecEnv worker ignore SIGINT: a terminal's Ctrl-C reaches the whole
+    process group, and the trainer (not the workers) decides how to stop (at the end of the
+    step, see :class:`~eqsb3.callbacks.StopTrainingOnInterrupt`)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        if multiprocessing.parent_process() is not None:  # only inside a worker process
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _one_line(exc: BaseException) -> str:

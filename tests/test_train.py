@@ -191,8 +191,11 @@ def test_resume_restores_the_unification_state(eq_run: Path, tmp_path: Path) -> 
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
-def start_endless_training(log_dir: Path, cwd: Path, *overrides: str) -> subprocess.Popen[str]:
-    """``python -m eqsb3.train`` on ball_eq with a budget it never reaches, in the background."""
+def start_endless_training(
+    log_dir: Path, cwd: Path, *overrides: str, new_session: bool = False
+) -> subprocess.Popen[str]:
+    """``python -m eqsb3.train`` on ball_eq with a budget it never reaches, in the background
+    (``new_session``: in a process group of its own, as a terminal's foreground job)."""
     args = [
         *("--config", "ball_eq", "--log-dir", str(log_dir)),
         *sets("budget.n_episodes=null", "budget.n_timesteps=100000000", "logging.progress_bar=false"),
@@ -205,6 +208,7 @@ def start_endless_training(log_dir: Path, cwd: Path, *overrides: str) -> subproc
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=new_session,
     )
 
 
@@ -353,3 +357,38 @@ def test_kill_9_mid_run_then_resume_from_the_last_checkpoint(tmp_path: Path) -> 
     first = int(float(progress[1].split(",")[column]))
     assert at["timesteps"] < first <= at["timesteps"] + 1000  # counting on from the checkpoint
     assert status["trials"] >= at["trials"]
+
+
+def test_ctrl_c_to_the_process_group_with_subprocess_envs(tmp_path: Path) -> None:
+    """A terminal's Ctrl-C reaches the workers too: they ignore it, the trainer stops cleanly."""
+    import os
+
+    proc = start_endless_training(
+        tmp_path,
+        tmp_path,
+        "env.vec_env=subproc",
+        "env.n_envs=2",
+        "callbacks.evaluation.enabled=false",
+        "callbacks.checkpoint.enabled=false",
+        new_session=True,
+    )
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()  # printed just before learn() starts
+        assert "training eq" in line, line + proc.stderr.read()  # type: ignore[union-attr]
+        (run_dir,) = run_dirs(tmp_path)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (run_dir / "progress.csv").stat().st_size:
+            time.sleep(0.1)  # wait until training has logged something
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        assert "interrupted" in out
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    status = json.loads((run_dir / "status.json").read_text())
+    assert status["status"] == "interrupted" and status["timesteps"] > 0
+    model = resolve_algorithm("eq").load(run_dir / "model.zip")
+    assert model.num_timesteps == status["timesteps"]
