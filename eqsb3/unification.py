@@ -211,7 +211,7 @@ class UnificationCallback(BaseCallback):
         if not force and self.figure_seconds > self.figure_time_share * (started - self._figure_clock):
             self._figure_pending = True
             return
-        from eqsb3.plotting import plot_basis_allocation
+        from eqsb3.basis_figure import plot_basis_allocation
 
         metadata = getattr(self.training_env, "metadata", None) or {}
         fig = plot_basis_allocation(
@@ -225,7 +225,7 @@ class UnificationCallback(BaseCallback):
             for output in outputs:
                 output.write({key: Figure(fig, close=False)}, {key: excluded}, self.num_timesteps)
         finally:
-            import matplotlib.pyplot as plt  # imported by eqsb3.plotting, which set the backend
+            import matplotlib.pyplot as plt  # imported by eqsb3.basis_figure, which set the backend
 
             plt.close(fig)
         self._figure_pending = False

@@ -26,7 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from _report import emit  # scripts/_report.py, beside this script
 
-import eqsb3.plotting
+import eqsb3.basis_figure
 from eqsb3.config import check_config, load_config
 from eqsb3.train import run
 from eqsb3.unification import UnificationCallback
@@ -59,14 +59,14 @@ def main(argv: list[str] | None = None) -> int:
         UnificationCallback.figure_time_share = float("inf")
 
     open_after_draw: list[int] = []
-    draw = eqsb3.plotting.plot_basis_allocation
+    draw = eqsb3.basis_figure.plot_basis_allocation
 
     def counting_draw(*a: Any, **k: Any) -> Any:
         fig = draw(*a, **k)
         open_after_draw.append(len(plt.get_fignums()))
         return fig
 
-    eqsb3.plotting.plot_basis_allocation = counting_draw  # type: ignore[assignment]
+    eqsb3.basis_figure.plot_basis_allocation = counting_draw  # type: ignore[assignment]
     callbacks: list[UnificationCallback] = []
     on_end = UnificationCallback._on_training_end
 
