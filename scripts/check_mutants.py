@@ -19,7 +19,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from _report import emit  # scripts/_report.py, beside this script
+from eqsb3.report import emit
 
 REPO = Path(__file__).resolve().parents[1]
 TESTS = ["tests/test_eq.py", "tests/test_exact.py", "tests/test_unification.py", "tests/test_basis.py"]

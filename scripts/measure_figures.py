@@ -24,10 +24,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from _report import emit  # scripts/_report.py, beside this script
 
 import eqsb3.basis_figure
 from eqsb3.config import check_config, load_config
+from eqsb3.report import emit
 from eqsb3.train import run
 from eqsb3.unification import UnificationCallback
 
