@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import io
+import pathlib
 import warnings
+from collections.abc import Iterable
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -12,6 +15,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import save_to_zip_file
 from stable_baselines3.common.type_aliases import (
     GymEnv,
     MaybeCallback,
@@ -23,6 +27,7 @@ from stable_baselines3.common.type_aliases import (
 from stable_baselines3.common.vec_env import VecEnv
 
 from eqsb3 import basis as bf
+from eqsb3 import serialization as ser
 from eqsb3.policies import RBFPolicy
 
 SelfEQ = TypeVar("SelfEQ", bound="EQ")
@@ -60,16 +65,31 @@ class EQ(OffPolicyAlgorithm):
     per-call overhead; callbacks' ``on_step`` still runs after every step. The next
     observation of a finished episode is the terminal one from ``infos`` (SB3's
     ``terminal_observation``), and
-    ``TimeLimit.truncated`` decides whether it bootstraps. SB3 calls callbacks' ``_on_step``
-    after ``env.step`` and before the transition is learned from: when a callback stops
-    training, that last transition is not learned from. Actions come from the Boltzmann rule
+    ``TimeLimit.truncated`` decides whether it bootstraps. Actions come from the Boltzmann rule
     (eq. 27) from the first step: the exploration is the paper's, not epsilon-greedy.
 
+    Stopping and continuing: SB3 calls callbacks' ``on_step`` after ``env.step`` and before the
+    step's transitions are learned from (a callback sees the model as it was when it acted).
+    When a callback stops training (returns False), EQ still learns that step's transitions
+    before ``learn`` returns, exactly as if the step had completed (SB3 itself would drop
+    them and keep ``_last_obs`` one step behind). A stop therefore takes effect at the end of
+    the step: the model has learned every transition the env produced, ``_last_obs`` is the
+    observation after the last step, and ``learn(..., reset_num_timesteps=False)`` continues
+    with the next action from there. Saving and loading (``EQ.load``) restart from a reset
+    env: the episode in progress is left unfinished, nothing is learned twice.
+
     The per-step arithmetic runs in numpy on views of the policy's CPU tensors (which stay the
-    source of truth for ``state_dict``, ``get_parameters`` and saving), and the activations of
-    the latest observation are computed once per step and reused by action selection and the
-    update (keyed on the observation array's identity and the basis version: SB3's VecEnvs
-    return a new array every step). EQ runs on the CPU only.
+    source of truth for ``state_dict``, ``get_parameters`` and saving). The activations of the
+    next observation, computed for the update, are kept with a copy of that observation and
+    the basis version, and reused by the next action selection when the observation still
+    holds the same values (a VecEnv that returns one buffer mutated in place is handled: the
+    cache is keyed on values, not on the array's identity). EQ runs on the CPU only.
+
+    Saving: ``save`` writes SB3's zip with every field as JSON, including the spaces, the
+    learning rate (a float or SB3's linear/constant schedule) and the policy class (by name),
+    and the weights as a tensor file that loads with ``weights_only=True``. :meth:`load`
+    never unpickles unless told to (``allow_pickle=True``, for models saved in SB3's own
+    format by older versions, or a custom learning-rate callable).
 
     :param policy: the policy model to use (``"RBFPolicy"``)
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -136,11 +156,17 @@ class EQ(OffPolicyAlgorithm):
         self.temperature = float(temperature)
         self._td_abs_sum = 0.0
         self._td_count = 0
-        # cache of the policy's activations at self._last_obs, valid for one basis version
-        self._cache_obs: np.ndarray | None = None
+        # the policy's activations (b, phi) at the observation whose bytes are _cache_key (a
+        # float64 copy is _cache_x), valid for the basis version _cache_version
+        self._cache_key: bytes | None = None
+        self._cache_x: np.ndarray | None = None
         self._cache_version = -1
         self._cache_b: np.ndarray | None = None
         self._cache_phi: np.ndarray | None = None
+        # Gumbel noise of the Boltzmann draws, a block of rollout_steps steps from _gumbel_rng
+        self._gumbel_block = np.zeros((0,))
+        self._gumbel_rng: np.random.Generator | None = None
+        self._gumbel_next = 0
         if _init_setup_model:
             self._setup_model()
 
@@ -164,10 +190,14 @@ class EQ(OffPolicyAlgorithm):
         # None), train_freq and replay_buffer_class are fixed by EQ's constructor.
         return [
             *super()._excluded_save_params(),
-            "_cache_obs",
+            "_cache_key",
+            "_cache_x",
             "_cache_b",
             "_cache_phi",
             "_cache_version",
+            "_gumbel_block",
+            "_gumbel_rng",
+            "_gumbel_next",
             "_last_obs",
             "_last_original_obs",
             "_last_episode_starts",
@@ -180,14 +210,118 @@ class EQ(OffPolicyAlgorithm):
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []
 
+    # ------------------------------------------------------------------ saving
+    def save(
+        self,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        exclude: Iterable[str] | None = None,
+        include: Iterable[str] | None = None,
+    ) -> None:
+        """SB3's ``save`` (the same zip: ``data``, ``policy.pth``, ``system_info.txt``), with the
+        spaces, the learning rate and the policy class as JSON descriptions instead of pickles.
+        ``lr_schedule`` is not stored: loading rebuilds it from ``learning_rate``, as SB3 does.
+
+        A learning rate that is a custom callable (not a float or SB3's constant or linear
+        schedule) cannot be described: it is pickled as SB3 would, with a warning, and
+        :meth:`load` then needs ``allow_pickle=True`` or ``custom_objects``.
+        """
+        excluded = set(exclude or ()) | set(self._excluded_save_params()) | {"policy", "lr_schedule"}
+        excluded -= set(include or ())
+        data = {key: value for key, value in self.__dict__.items() if key not in excluded}
+        for key in ("observation_space", "action_space"):
+            if key in data:
+                data[key] = ser.describe_space(data[key]) or data[key]
+        if "policy_class" in data:
+            data["policy_class"] = ser.describe_class(data["policy_class"], self.policy_aliases)
+        if "learning_rate" in data:
+            rate = ser.describe_schedule(data["learning_rate"])
+            if rate is None:
+                warnings.warn(
+                    "learning_rate is a custom callable: it is saved as a pickle, and EQ.load will "
+                    "need allow_pickle=True (or custom_objects={'learning_rate': ...})",
+                    stacklevel=2,
+                )
+            else:
+                data["learning_rate"] = rate
+        save_to_zip_file(path, data=data, params=self.get_parameters(), pytorch_variables=None)
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfEQ],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        allow_pickle: bool = False,
+        **kwargs: Any,
+    ) -> SelfEQ:
+        """SB3's ``load``, without unpickling anything from the file unless ``allow_pickle``.
+
+        The archive is checked whole first (checksums, tensors with ``weights_only=True``).
+        Fields described as JSON (:meth:`save`) are built from their description; the policy
+        class must be a known alias or an ``RBFPolicy`` subclass of an imported module. The
+        stored ``lr_schedule`` of older files is skipped (rebuilt from ``learning_rate``).
+
+        :param allow_pickle: unpickle fields stored as cloudpickle payloads (SB3's format, older
+            eqsb3 files, a custom learning-rate callable). Unpickling runs whatever code the
+            file holds: allow it only for files you trust (then ``save`` again to get a file
+            that needs no pickle). ``custom_objects`` replaces a field without unpickling it.
+        :raises ModelFileError: (one line, naming the file) when the file is damaged or holds
+            a pickled field that was not allowed (the message names the field)
+        """
+        name = ser.source_name(path)
+        data = ser.read_model_data(path)
+        safe: dict[str, Any] = {"lr_schedule": None, **(custom_objects or {})}
+        for key, value in data.items():
+            if key in safe:
+                continue
+            if ser.is_described(value):
+                try:
+                    safe[key] = ser.build(value, cls.policy_aliases, RBFPolicy)
+                except (KeyError, TypeError, ValueError) as exc:
+                    text = " ".join(str(exc).split())
+                    message = f"{name}: field {key!r} has a bad description ({text})"
+                    raise ser.ModelFileError(message) from None
+            elif ser.is_pickled(value) and not allow_pickle:
+                raise ser.ModelFileError(
+                    f"{name}: field {key!r} is a pickle (SB3's format), and unpickling runs any code the "
+                    "file holds: pass allow_pickle=True only for a file you trust"
+                )
+        return super().load(
+            path,
+            env=env,
+            device=device,
+            custom_objects=safe,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
+
     # ------------------------------------------------------------------ acting
-    def _features_of_last_obs(self) -> tuple[np.ndarray, np.ndarray]:
-        """Activations ``(b, phi)`` at ``self._last_obs``, computed once per step and basis version."""
-        obs = self._last_obs
-        policy = self.policy
-        if obs is not self._cache_obs or self._cache_version != policy.version:
-            self._cache_b, self._cache_phi = policy.features(np.asarray(obs, dtype=np.float64))
-            self._cache_obs, self._cache_version = obs, policy.version
+    def _features_of(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Activations ``(b, phi)`` at ``obs``: computed once per observation and basis version.
+
+        The cache is keyed on the observation's values (its bytes) and keeps its own float64
+        copy of it, so that an env that mutates its observation buffer in place cannot make
+        the activations of one step stand for another's.
+        """
+        key = obs.tobytes()
+        if key != self._cache_key or self._cache_version != self.policy.version:
+            x = np.array(obs, dtype=np.float64)  # a copy: obs may be a buffer the env reuses
+            self._cache_b, self._cache_phi = self.policy.features(x)
+            self._cache_key, self._cache_x, self._cache_version = key, x, self.policy.version
+        assert self._cache_b is not None and self._cache_phi is not None
+        return self._cache_b, self._cache_phi
+
+    def _features_of_chosen(self) -> tuple[np.ndarray, np.ndarray]:
+        """Activations at the observations the latest actions were chosen in (cached by
+        :meth:`_sample_action`; recomputed from the cached copy if a merge changed the basis)."""
+        if self._cache_version != self.policy.version:
+            assert self._cache_x is not None
+            self._cache_b, self._cache_phi = self.policy.features(self._cache_x)
+            self._cache_version = self.policy.version
         assert self._cache_b is not None and self._cache_phi is not None
         return self._cache_b, self._cache_phi
 
@@ -198,9 +332,26 @@ class EQ(OffPolicyAlgorithm):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Boltzmann action selection (eq. 27) straight from the policy's numpy views."""
-        b, phi = self._features_of_last_obs()
-        action = self.policy.select_actions(self.policy.utilities(b, phi), deterministic=False)
+        assert isinstance(self._last_obs, np.ndarray)
+        b, phi = self._features_of(self._last_obs)
+        u = self.policy.utilities(b, phi)
+        action = self.policy.select_actions(u, deterministic=False, gumbel=self._next_gumbel(u.shape))
         return action, action
+
+    def _next_gumbel(self, shape: tuple[int, ...]) -> np.ndarray:
+        """The next step's Gumbel noise for the Boltzmann draw (eq. 27), from ``policy.rng``.
+
+        Drawn ``rollout_steps`` steps at a time: the same numbers in the same order as one
+        draw per step (numpy fills arrays in order), at a fraction of the per-call cost. A new
+        generator (``reseed``, ``set_random_seed``) or a new shape starts a new block.
+        """
+        rng = self.policy.rng
+        block = self._gumbel_block
+        if self._gumbel_rng is not rng or self._gumbel_next >= len(block) or block.shape[1:] != shape:
+            block = self._gumbel_block = rng.gumbel(size=(self.rollout_steps, *shape))
+            self._gumbel_rng, self._gumbel_next = rng, 0
+        self._gumbel_next += 1
+        return block[self._gumbel_next - 1]
 
     # ------------------------------------------------------------------ learning
     def _store_transition(
@@ -221,13 +372,14 @@ class EQ(OffPolicyAlgorithm):
         policy = self.policy
         # x: the observations the actions were chosen in (features cached at action time,
         # recomputed if a merge changed the basis since)
-        b, phi = self._features_of_last_obs()
+        b, phi = self._features_of_chosen()
         # x': the next observations; for an env whose episode ended, VecEnv already reset it
-        # and SB3 passes the terminal observation in its info
+        # and SB3 passes the terminal observation in its info. Their features stay cached for
+        # the next action.
         self._last_obs = new_obs
-        b_next, phi_next = self._features_of_last_obs()
+        b_next, phi_next = self._features_of(new_obs)
         discounts = [self.gamma] * len(dones)
-        if dones.any():
+        if np.count_nonzero(dones):
             b_next, phi_next = b_next.copy(), phi_next.copy()
             for i in np.flatnonzero(dones):
                 # terminal transitions do not bootstrap; time-limit truncations do
@@ -268,11 +420,31 @@ class EQ(OffPolicyAlgorithm):
         learning_starts: int = 0,
         log_interval: int | None = None,
     ) -> RolloutReturn:
-        """SB3's ``collect_rollouts``, for as many steps as ``learn`` has left (``rollout_steps`` at most)."""
+        """SB3's ``collect_rollouts``, for as many steps as ``learn`` has left (``rollout_steps``
+        at most); a step on which a callback stops training is still learned from."""
         left = -(-(self._total_timesteps - self.num_timesteps) // env.num_envs)  # ceil
         steps = TrainFreq(max(1, min(train_freq.frequency, left)), TrainFrequencyUnit.STEP)
-        return super().collect_rollouts(
+        rollout = super().collect_rollouts(
             env, callback, steps, replay_buffer, action_noise, learning_starts, log_interval
+        )
+        if rollout.continue_training:
+            return rollout
+        # A callback returned False right after env.step: SB3 returned before the rest of its
+        # step. Finish that step as SB3's loop would have (the callback's locals are the loop's).
+        step = callback.locals
+        dones = step["dones"]
+        self._update_info_buffer(step["infos"], dones)
+        self._store_transition(
+            None, step["buffer_actions"], step["new_obs"], step["rewards"], dones, step["infos"]
+        )
+        self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+        self._on_step()
+        for _ in range(int(np.count_nonzero(dones))):
+            self._episode_num += 1
+            if log_interval is not None and self._episode_num % log_interval == 0:
+                self.dump_logs()
+        return RolloutReturn(
+            rollout.episode_timesteps, rollout.n_episodes + int(np.count_nonzero(dones)), False
         )
 
     def train(self, gradient_steps: int, batch_size: int = 1) -> None:

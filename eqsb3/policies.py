@@ -12,6 +12,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from eqsb3 import basis as bf
+from eqsb3 import serialization as ser
 
 BasisKind = Literal["gaussian", "rectangular"]
 
@@ -266,6 +267,33 @@ class RBFPolicy(BasePolicy):
         )
         return data
 
+    def save(self, path: str) -> None:
+        """SB3's policy file (``th.save`` of the state dict and the constructor parameters),
+        with the spaces as JSON descriptions, so that :meth:`load` needs no pickle."""
+        data = self._get_constructor_parameters()
+        for key in ("observation_space", "action_space"):
+            data[key] = ser.describe_space(data[key])
+        th.save({"state_dict": self.state_dict(), "data": data}, path)
+
+    @classmethod
+    def load(cls, path: str, device: th.device | str = "auto") -> RBFPolicy:  # type: ignore[override]
+        """Read a file written by :meth:`save` with ``torch.load(weights_only=True)``: tensors,
+        numbers, strings and containers only, never a pickle.
+
+        :raises ModelFileError: (one line, naming the file) when it cannot be read
+        """
+        try:
+            saved = th.load(path, map_location="cpu", weights_only=True)
+            data = dict(saved["data"])
+            for key in ("observation_space", "action_space"):
+                data[key] = ser.build(data[key], {}, object)
+            model = cls(**data)
+            model.load_state_dict(saved["state_dict"])
+        except Exception as exc:  # torch and the constructor raise many types for a bad file
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise ser.ModelFileError(f"{path}: not a readable RBFPolicy file ({first})") from None
+        return model
+
     # ------------------------------------------------------------------ basis state
     @property
     def n_basis(self) -> int:
@@ -307,6 +335,17 @@ class RBFPolicy(BasePolicy):
             b = np.zeros((x.shape[0], 0))
             return b, b
         # this runs once per step: in-place ufuncs keep it to a few numpy calls
+        if self._diagonal and x.shape[0] == 1:
+            # one observation (a step of one env): the same arithmetic on (N, d), bit for bit
+            diff = x[0] - self.mu_np
+            np.multiply(diff, diff, out=diff)
+            np.multiply(diff, self._half_inv_var, out=diff)
+            z1 = np.add.reduce(diff, axis=1)  # -d^2 / 2, eq. 15
+            b1 = np.exp(z1)  # eq. 5
+            total1 = np.add.reduce(b1)
+            if total1 > 1e-250:
+                return b1[None], (b1 / total1)[None]  # eq. 10
+            return b1[None], bf.normalized_gaussian_activations(-2.0 * z1[None])  # eq. 10
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
             np.multiply(diff, diff, out=diff)
@@ -339,11 +378,14 @@ class RBFPolicy(BasePolicy):
         """Boltzmann action probabilities ``p(x, a)`` (eq. 27), shape (B, K)."""
         return bf.boltzmann(self.q_values(obs), self.temperature)  # eq. 27
 
-    def select_actions(self, u: np.ndarray, deterministic: bool) -> np.ndarray:
-        """Greedy argmax, or a Boltzmann draw with temperature T (eq. 27), per row of ``u``."""
+    def select_actions(
+        self, u: np.ndarray, deterministic: bool, gumbel: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Greedy argmax, or a Boltzmann draw with temperature T (eq. 27), per row of ``u``
+        (from :attr:`rng`, or from Gumbel noise ``gumbel`` drawn from it beforehand)."""
         if deterministic:
             return u.argmax(axis=1)
-        return bf.sample_boltzmann(u, self.temperature, self.rng)  # eq. 27
+        return bf.sample_boltzmann(u, self.temperature, self.rng, gumbel)  # eq. 27
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         assert isinstance(observation, th.Tensor)

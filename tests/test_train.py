@@ -192,22 +192,30 @@ def test_resume_restores_the_unification_state(eq_run: Path, tmp_path: Path) -> 
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
-def test_sigint_saves_a_loadable_model_and_exits_130(tmp_path: Path) -> None:
+def start_endless_training(
+    log_dir: Path, cwd: Path, *overrides: str, new_session: bool = False
+) -> subprocess.Popen[str]:
+    """``python -m eqsb3.train`` on ball_eq with a budget it never reaches, in the background
+    (``new_session``: in a process group of its own, as a terminal's foreground job)."""
     args = [
-        "--config",
-        "ball_eq",
-        "--log-dir",
-        str(tmp_path),
+        *("--config", "ball_eq", "--log-dir", str(log_dir)),
         *sets("budget.n_episodes=null", "budget.n_timesteps=100000000", "logging.progress_bar=false"),
-        *sets("callbacks.evaluation.at_trials=null", "callbacks.checkpoint.enabled=false"),
+        *sets(*overrides),
     ]
-    proc = subprocess.Popen(
+    return subprocess.Popen(
         [sys.executable, "-m", "eqsb3.train", *args],
-        cwd=tmp_path,
+        cwd=cwd,
         env=cli_env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=new_session,
+    )
+
+
+def test_sigint_saves_a_loadable_model_and_exits_130(tmp_path: Path) -> None:
+    proc = start_endless_training(
+        tmp_path, tmp_path, "callbacks.evaluation.at_trials=null", "callbacks.checkpoint.enabled=false"
     )
     try:
         assert proc.stdout is not None
@@ -305,3 +313,83 @@ def test_resume_picks_the_newest_complete_checkpoint(tmp_path: Path) -> None:
     for steps in (100, 2000):  # the 30000 one has no .json: it was cut short
         (checkpoints / f"model_{steps}_steps.json").write_text("{}")
     assert resolve_resume(str(tmp_path)) == checkpoints / "model_2000_steps.zip"
+
+
+def test_kill_9_mid_run_then_resume_from_the_last_checkpoint(tmp_path: Path) -> None:
+    proc = start_endless_training(
+        tmp_path / "a", tmp_path, "callbacks.evaluation.enabled=false", "callbacks.checkpoint.save_freq=1000"
+    )
+    try:
+        deadline = time.monotonic() + 120
+        done: list[Path] = []
+        while time.monotonic() < deadline and len(done) < 3 and proc.poll() is None:
+            time.sleep(0.05)
+            done = list(tmp_path.glob("a/ball_eq/*/checkpoints/model_*_steps.json"))
+        assert len(done) >= 3, proc.stderr.read() if proc.poll() is not None else "no checkpoints"  # type: ignore[union-attr]
+        proc.kill()  # SIGKILL: no handler runs, nothing is saved on the way out
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == -signal.SIGKILL
+    (run_dir,) = run_dirs(tmp_path / "a")
+    assert json.loads((run_dir / "status.json").read_text())["status"] == "running"  # it never finished
+    assert not (run_dir / "model.zip").exists()
+    complete = sorted(
+        (p.with_suffix(".zip") for p in (run_dir / "checkpoints").glob("model_*_steps.json")),
+        key=lambda p: int(p.stem.split("_")[1]),
+    )
+    at = json.loads(complete[-1].with_suffix(".json").read_text())
+    steps = at["timesteps"] + 3000
+    resumed = run_cli(
+        "eqsb3.train",
+        ["--resume", str(run_dir), "--log-dir", str(tmp_path / "b"), *sets(f"budget.n_timesteps={steps}")],
+        tmp_path,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    (again,) = run_dirs(tmp_path / "b")
+    status = json.loads((again / "status.json").read_text())
+    assert status["status"] == "completed" and status["timesteps"] == steps
+    from eqsb3.config import resolve_resume
+
+    assert resolve_resume(str(run_dir)) == complete[-1]  # the newest complete checkpoint
+    progress = (again / "progress.csv").read_text().splitlines()
+    column = progress[0].split(",").index("time/total_timesteps")
+    first = int(float(progress[1].split(",")[column]))
+    assert at["timesteps"] < first <= at["timesteps"] + 1000  # counting on from the checkpoint
+    assert status["trials"] >= at["trials"]
+
+
+def test_ctrl_c_to_the_process_group_with_subprocess_envs(tmp_path: Path) -> None:
+    """A terminal's Ctrl-C reaches the workers too: they ignore it, the trainer stops cleanly."""
+    import os
+
+    proc = start_endless_training(
+        tmp_path,
+        tmp_path,
+        "env.vec_env=subproc",
+        "env.n_envs=2",
+        "callbacks.evaluation.enabled=false",
+        "callbacks.checkpoint.enabled=false",
+        new_session=True,
+    )
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()  # printed just before learn() starts
+        assert "training eq" in line, line + proc.stderr.read()  # type: ignore[union-attr]
+        (run_dir,) = run_dirs(tmp_path)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (run_dir / "progress.csv").stat().st_size:
+            time.sleep(0.1)  # wait until training has logged something
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        assert "interrupted" in out
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    status = json.loads((run_dir / "status.json").read_text())
+    assert status["status"] == "interrupted" and status["timesteps"] > 0
+    model = resolve_algorithm("eq").load(run_dir / "model.zip")
+    assert model.num_timesteps == status["timesteps"]
