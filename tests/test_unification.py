@@ -350,23 +350,34 @@ def _ball_eq_settings() -> tuple[dict, dict, dict]:
     uni = {k: v for k, v in dataclasses.asdict(config.callbacks.unification).items() if v is not None}
     uni.pop("enabled")
     uni.pop("log_figure", None)
+    grow = {k: v for k, v in dataclasses.asdict(config.callbacks.growth).items() if v is not None}
+    if grow.pop("enabled"):
+        uni["growth"] = grow
     return dict(config.algo.kwargs), dict(config.algo.policy_kwargs), uni
+
+
+def _ball_eq_callback(uni: dict) -> UnificationCallback:
+    """A fresh unification stage (with its own growth, if the config grows) from those arguments."""
+    from eqsb3.growth import Growth
+
+    growth = uni.get("growth")
+    return UnificationCallback(**{**uni, "growth": None if growth is None else Growth(**growth)})
 
 
 def test_ball_eq_save_load_and_resume_with_several_functions_left(tmp_path: Path) -> None:
     kwargs, policy_kwargs, uni = _ball_eq_settings()
-    assert policy_kwargs["normalize_output"] and uni["min_basis"] == 8  # the shipped settings
+    assert policy_kwargs["normalize_output"] and "gap_temperature" in uni  # the shipped settings
     env = make_vec_env("eqsb3/BallChase-v0", n_envs=1, seed=0)
     model = EQ("RBFPolicy", env, policy_kwargs=policy_kwargs, seed=0, **kwargs)
-    cb = UnificationCallback(**uni)
+    cb = _ball_eq_callback(uni)
     model.learn(10**6, callback=[cb, StopAtBasis(12)])
-    assert 8 < model.policy.n_basis <= 12 and cb.n_merges >= 4
+    assert 3 < model.policy.n_basis <= 12 and cb.n_merges >= 4
     model.save(tmp_path / "eq.zip")
     cb.save(tmp_path / "unification.npz")
     model.policy.save(str(tmp_path / "policy.pth"))
 
     loaded = EQ.load(tmp_path / "eq.zip", env=make_vec_env("eqsb3/BallChase-v0", n_envs=1, seed=0))
-    cb2 = UnificationCallback(**uni)
+    cb2 = _ball_eq_callback(uni)
     cb2.load(tmp_path / "unification.npz")
     policy = type(model.policy).load(str(tmp_path / "policy.pth"))
     low, high = model.observation_space.low, model.observation_space.high
