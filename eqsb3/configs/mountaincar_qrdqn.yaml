@@ -1,0 +1,43 @@
+# QR-DQN on MountainCar-v0: the baseline of the classic-control benchmark, with the
+# tuned hyperparameters of RL Baselines3 Zoo hyperparams/qrdqn.yml, entry MountainCar-v0
+# (DLR-RM/rl-baselines3-zoo at commit 22e3ff2).
+# Goal: greedy mean return >= -110 (the Zoo's DQN: -100.8 after 120k)
+# Evaluated greedily on 100 episodes every 5k steps.
+env:
+  id: MountainCar-v0
+  n_envs: 1
+algo:
+  name: qrdqn                  # sb3_contrib.QRDQN (pip install ".[contrib]")
+  policy: MlpPolicy
+  kwargs:
+    learning_rate: 0.004
+    batch_size: 128
+    buffer_size: 10000
+    learning_starts: 1000
+    gamma: 0.98
+    target_update_interval: 600
+    train_freq: 16
+    gradient_steps: 8
+    exploration_fraction: 0.2
+    exploration_final_eps: 0.07
+  policy_kwargs:
+    net_arch: [256, 256]
+    n_quantiles: 25
+budget:
+  n_timesteps: 120000          # the Zoo's n_timesteps
+  n_episodes: null
+seeds: [0]
+callbacks:
+  checkpoint:
+    save_freq: 50000
+  evaluation:
+    at_trials: null
+    every_steps: 5000           # greedy mean return over 100 episodes every 5k env steps
+    n_episodes: 100
+    seed: 50000                 # the same 100 start states at every point, for every algorithm
+    rules: [greedy]
+    n_envs: 10
+logging:
+  tensorboard: true
+  progress_bar: auto
+  log_interval: 10
