@@ -7,23 +7,20 @@
     python -m eqsb3.report runs/compare_ball --out results --rule stochastic
     python -m eqsb3.report --paper runs/paper_ball runs/paper_goalie --out results/paper
 
-Everything is read from what the trainer records in each run folder (``evaluations.csv``,
-TensorBoard events, ``status.json``, ``progress.csv``, ``robustness.csv``, ``model.zip``). A
-sweep folder or log dir gets ``learning_curves.png`` (per action rule, one curve per group with
-a 95% band, plus SB3's ``rollout/ep_len_mean``), ``final_metrics.md`` and ``.csv``. ``--paper``
-writes the reproduction's curves, basis counts, allocations, robustness and the scripted
-reference (measured by the same protocol), as PNGs, CSVs and ``tables.md`` (tables only; the
-prose is the hand-written ``README.md`` beside it), and ``manifest.json`` (commit, clean or not).
-
-Intervals are Student-t 95% intervals over seeds (:func:`mean_ci`): the quantile comes from a
-table (df 1-30) and the Cornish-Fisher expansion beyond (within 1e-4), not SciPy (40 MB).
+Everything is read from what the trainer records in each run folder. A sweep folder or log dir
+gets ``learning_curves.png`` (a panel per action rule, a curve per group, plus SB3's
+``rollout/ep_len_mean``), ``final_metrics.md`` and ``.csv``. ``--paper`` writes the
+reproduction's curves, basis counts, allocations, robustness and the scripted reference (by the
+same protocol) as PNGs, CSVs, ``tables.md`` (tables only; the prose is the hand-written
+``README.md`` beside it) and ``manifest.json``. Intervals are Student-t 95% over seeds
+(:func:`mean_ci`): the quantile from a table (df 1-30), then the Cornish-Fisher expansion
+(within 1e-4), not SciPy (40 MB).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import io
 import json
 import math
 import os
@@ -72,15 +69,13 @@ class RunInfo:
     def evaluations(self) -> list[dict[str, Any]]:
         """Its ``evaluations.csv`` rows, the last one per (trials, rule), in order (``[]`` without it)."""
         path = self.run_dir / "evaluations.csv"
-        rows = read_evaluations(path) if path.is_file() else []
-        last = {(r["trials"], r["rule"]): r for r in rows if r["trials"] is not None}
-        return [last[k] for k in sorted(last)]
+        last = {(r["trials"], r["rule"]): r for r in (read_evaluations(path) if path.is_file() else [])}
+        return [last[k] for k in sorted(k for k in last if k[0] is not None)]
 
 
 @dataclass
 class ReportOutputs:
-    """What :func:`report_sweep` wrote: the curves, the final-metrics table (markdown and CSV),
-    its rows, and the cells that did not complete (``cell``, ``group``, ``status``, ``error``)."""
+    """What :func:`report_sweep` wrote: curves, table (markdown, CSV), its rows, the cells that failed."""
 
     png: Path
     markdown: Path
@@ -130,6 +125,14 @@ def read_json(path: Path) -> dict[str, Any] | None:
         return None
 
 
+def read_csv(path: Path) -> list[dict[str, str]]:
+    """A CSV file's rows (``[]`` when it is missing)."""
+    if not path.is_file():
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
 def find_runs(folder: str | Path) -> tuple[list[RunInfo], list[dict[str, Any]]]:
     """The completed runs of a sweep folder (or any log dir), and the cells that did not complete."""
     root = Path(folder)
@@ -140,7 +143,7 @@ def find_runs(folder: str | Path) -> tuple[list[RunInfo], list[dict[str, Any]]]:
         return [r for r in runs if r.status.get("status") == "completed"], []
     runs, failures = [], []
     for cell in summary.get("cells", []):
-        run_dir = root / cell["run_dir"] if cell.get("run_dir") else root / "-"
+        run_dir = root / (cell.get("run_dir") or "-")
         status = read_json(run_dir / "status.json") or {}
         if cell.get("status") == status.get("status") == "completed":
             runs.append(RunInfo(cell["group"], run_dir, status))
@@ -179,9 +182,8 @@ def read_scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
 def training_curve(
     runs: Sequence[RunInfo], tag: str = TRAINING_TAG, n_points: int = 100
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """A TensorBoard scalar against env steps, averaged over a group's runs (each interpolated
-    onto a common grid over the steps all runs cover).
-    """
+    """A TensorBoard scalar against env steps, averaged over a group's runs (each interpolated onto a
+    common grid over the steps all runs cover): steps, mean, 95% half-width, runs."""
     series = [s for s in (read_scalars(run.run_dir, tag) for run in runs) if len(s[0])]
     if not series:
         return np.zeros(0), np.zeros(0), np.zeros(0), 0
@@ -199,20 +201,15 @@ def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()
     rows = []
     for group in dict.fromkeys([*groups, *failed]):
         statuses = [r.status for r in groups.get(group, [])]
-
-        def mean(get: Callable[[dict[str, Any]], Any], statuses: list[dict[str, Any]] = statuses) -> float:
-            return mean_ci(None if get(s) is None else float(get(s)) for s in statuses)[0]
-
         row: dict[str, Any] = {"group": group, "runs": len(statuses), "failed": failed.count(group)}
         for key in ("algo", "env"):
             row[key] = ", ".join(sorted({str(s.get(key)) for s in statuses}))
         for key in ("trials", "n_basis", "wall_time_s"):
-            row[key] = mean(lambda s, key=key: s.get(key))
+            row[key] = mean_ci(None if s.get(key) is None else float(s[key]) for s in statuses)[0]
         for rule in RULES:
             finals = [(s.get("final_evaluation") or {}).get(rule) or {} for s in statuses]
-            row[f"{rule}_mean_steps_to_goal"], row[f"{rule}_ci95"], _ = mean_ci(
-                f.get("mean_steps_to_goal") for f in finals
-            )
+            steps = mean_ci(f.get("mean_steps_to_goal") for f in finals)
+            row[f"{rule}_mean_steps_to_goal"], row[f"{rule}_ci95"] = steps[:2]
             row[f"{rule}_success_rate"] = mean_ci(f.get("success_rate") for f in finals)[0]
         rows.append(row)
     return rows
@@ -226,39 +223,49 @@ def fmt(value: float | None, digits: int = 1, half: float = math.nan, scale: flo
     return text if math.isnan(half) else f"{text} ± {half * scale:.{digits}f}"
 
 
+def md_table(header: Sequence[str], body: Iterable[Sequence[str]], align: str = "") -> list[str]:
+    """A markdown table and a blank line; ``align``: a letter per column, ``l`` (default), ``r``, ``c``."""
+    rules = {"l": " --- |", "r": " ---: |", "c": " :---: |"}
+    lines = ["| " + " | ".join(header) + " |", "|" + "".join(rules[a] for a in align.ljust(len(header), "l"))]
+    return [*lines, *("| " + " | ".join(row) + " |" for row in body), ""]
+
+
 def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, Any]] = ()) -> str:
     """The final-metrics table as markdown (± is the 95% confidence interval over seeds)."""
-    header = "| group | algo | runs | trials | steps to goal, greedy | success | steps to goal, stochastic "
-    lines = [header + "| success | basis functions | wall time (s) |", "|" + " --- |" * 3 + " ---: |" * 7]
+    body = []
     for r in rows:
         cells = [r["group"], r["algo"], f"{r['runs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")]
         cells.append(fmt(r["trials"], 0))
         for rule in RULES:
             rate = r[f"{rule}_success_rate"]
-            cells += [
-                fmt(r[f"{rule}_mean_steps_to_goal"], 1, r[f"{rule}_ci95"]),
-                fmt(rate, 0, scale=100) + "%" * (rate == rate),
-            ]
-        lines.append("| " + " | ".join([*cells, fmt(r["n_basis"]), fmt(r["wall_time_s"])]) + " |")
-    lines += [
-        "",
-        "Mean steps to the goal at each run's final evaluation (a failed episode counts as the time "
-        "limit), mean over the runs; ± is the 95% confidence interval of that mean (Student's t).",
+            cells.append(fmt(r[f"{rule}_mean_steps_to_goal"], 1, r[f"{rule}_ci95"]))
+            cells.append(fmt(rate, 0, scale=100) + "%" * (rate == rate))
+        body.append([*cells, fmt(r["n_basis"]), fmt(r["wall_time_s"])])
+    header = [
+        "group",
+        "algo",
+        "runs",
+        "trials",
+        "steps to goal, greedy",
+        "success",
+        "steps to goal, stochastic",
     ]
+    lines = md_table([*header, "success", "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
+    lines.append(
+        "Mean steps to the goal at each run's final evaluation (a failed episode counts as the time "
+        "limit), mean over the runs; ± is the 95% confidence interval of that mean (Student's t)."
+    )
     if failures:
         lines += ["", "Cells that did not complete:", ""]
-        lines += [
-            f"- `{f['cell']}`: {f['status']}" + (f": {f['error']}" if f.get("error") else "")
-            for f in failures
-        ]
+        for f in failures:
+            lines.append(f"- `{f['cell']}`: {f['status']}" + (f": {f['error']}" if f.get("error") else ""))
     return "\n".join(lines) + "\n"
 
 
 # ----------------------------------------------------------------------------- figures
 @dataclass
 class Series:
-    """One curve of a panel: its legend text, abscissae, mean and 95% half-width per point
-    (NaN: no band), colour (``None``: the next one) and marker."""
+    """One curve: legend text, abscissae, mean and 95% half-width (NaN: no band), colour, marker."""
 
     label: str
     x: np.ndarray
@@ -270,8 +277,8 @@ class Series:
 
 @dataclass
 class Panel:
-    """One axes of a figure: title, axis labels, curves, horizontal reference lines ``(y,
-    label, style)``, and y limits to which the bands are clipped (``None``: 0 to the largest mean)."""
+    """One axes: title, axis labels, curves, reference lines ``(y, label, style)``, y limits
+    to which the bands are clipped (``None``: 0 to the largest mean)."""
 
     title: str
     xlabel: str
@@ -281,13 +288,19 @@ class Panel:
     ylim: tuple[float, float] | None = None
 
 
-def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | None = None) -> Path:
-    """Draw panels of mean curves with 95% bands into one PNG, with one legend below."""
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` on the file-only Agg backend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | None = None) -> Path:
+    """Draw panels of mean curves with 95% bands into one PNG, with one legend below."""
+    plt = pyplot()
     ncols = ncols or max(1, len(panels))
     nrows = math.ceil(len(panels) / ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(5.6 * ncols, 3.9 * nrows + 0.9), squeeze=False)
@@ -297,11 +310,8 @@ def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | No
         bottom, top = panel.ylim or (0.0, max(means, default=1.0))
         for s in panel.series:
             (line,) = ax.plot(s.x, s.mean, marker=s.marker, ms=3.5, lw=1.6, color=s.color, label=s.label)
-            low, high, band = (
-                np.clip(s.mean - s.half, bottom, top),
-                np.clip(s.mean + s.half, bottom, top),
-                ~np.isnan(s.half),
-            )
+            low, high = np.clip(s.mean - s.half, bottom, top), np.clip(s.mean + s.half, bottom, top)
+            band = ~np.isnan(s.half)
             ax.fill_between(s.x[band], low[band], high[band], color=line.get_color(), alpha=0.18, lw=0)
         for y, label, style in panel.refs:
             ax.axhline(y, color="black" if style == "--" else "gray", ls=style, lw=1.1, label=label)
@@ -315,9 +325,14 @@ def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | No
     fig.legend(list(legend.values()), list(legend), loc="lower center", ncol=per_row, fontsize=8)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout(rect=(0, min(0.4, 0.045 * math.ceil(len(legend) / per_row) / nrows + 0.02), 1, 0.97))
+    return save(fig, path)
+
+
+def save(fig: Any, path: Path) -> Path:
+    """Write a figure to a PNG and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    pyplot().close(fig)
     return path
 
 
@@ -331,8 +346,9 @@ def plot_curves(
     for rule in rules or [r for r in RULES if r in found] + [r for r in found if r not in RULES]:
         series = []
         for group, members in groups.items():
-            c = np.array([p[:3] for p in eval_curve(members, rule)], dtype=np.float64).reshape(-1, 3)
-            n = max((p[3] for p in eval_curve(members, rule)), default=0)
+            curve = eval_curve(members, rule)
+            c = np.array([p[:3] for p in curve], dtype=np.float64).reshape(-1, 3)
+            n = max((p[3] for p in curve), default=0)
             series.append(Series(f"{group} (n={n})", c[:, 0], c[:, 1], c[:, 2]))
         panels.append(
             Panel(RULE_TITLES.get(rule, rule), "trials (training episodes)", "mean steps to the goal", series)
@@ -350,10 +366,8 @@ def report_sweep(
 ) -> ReportOutputs:
     """Learning curves and the final-metrics table of a sweep folder (or any log dir).
 
-    :param folder: the sweep folder
     :param out_dir: where to write (default: ``folder``)
     :param rules: the rules to draw (default: all found)
-    :return: the paths written and the table
     :raises FileNotFoundError: when the folder has no completed run
     """
     root = Path(folder)
@@ -381,7 +395,8 @@ def emit(lines: list[str], output: Path | None) -> None:
 # ----------------------------------------------------------------------------- the paper
 @dataclass(frozen=True)
 class PaperTask:
-    """What the paper's report knows of a task (by env id in :data:`PAPER_TASKS`)."""
+    """What the paper's report knows of a task (by env id in :data:`PAPER_TASKS`); ``metrics`` are
+    ``(column, label, display scale)``, the headline first."""
 
     name: str
     title: str
@@ -393,34 +408,22 @@ class PaperTask:
     paper_basis: dict[int, float]
 
 
-BALL_METRICS = (("steps", "mean steps to get the ball", 1.0), ("success_rate", "success rate (%)", 100.0))
-GOALIE_METRICS = (
-    ("save_rate", "save rate (%)", 100.0),
-    ("between_fraction", "time between ball and goal (% of steps)", 100.0),
-    ("saved_length", "length of saved shots (steps)", 1.0),
-)
 PAPER_TASKS: dict[str, PaperTask] = {
     "eqsb3/BallChase-v0": PaperTask(
-        "ball",
-        "Ball task (section 3)",
-        scripted.ball_scripted_policy,
-        eqsb3_envs.ball.ACTION_NAMES,
+        "ball", "Ball task (section 3)", scripted.ball_scripted_policy, eqsb3_envs.ball.ACTION_NAMES,
         ("ball's image position obs[0]", "distance cue obs[1]"),
-        BALL_METRICS,
-        (0, 50, 100, 200),
-        {0: 16.0, 50: 4.2, 100: 2.8, 200: 2.5},
+        (("steps", "mean steps to get the ball", 1.0), ("success_rate", "success rate (%)", 100.0)),
+        (0, 50, 100, 200), {0: 16.0, 50: 4.2, 100: 2.8, 200: 2.5},
     ),
     "eqsb3/Goalie-v0": PaperTask(
-        "goalie",
-        "Goalie task (section 4)",
-        scripted.goalie_scripted_policy,
-        eqsb3_envs.goalie.ACTION_NAMES,
+        "goalie", "Goalie task (section 4)", scripted.goalie_scripted_policy, eqsb3_envs.goalie.ACTION_NAMES,
         ("ball-goal angle x (degrees)",),
-        GOALIE_METRICS,
-        (0, 50, 100, 200, 300),
-        {},
+        (("save_rate", "save rate (%)", 100.0),
+         ("between_fraction", "time between ball and goal (% of steps)", 100.0),
+         ("saved_length", "length of saved shots (steps)", 1.0)),
+        (0, 50, 100, 200, 300), {},
     ),
-}
+}  # fmt: skip
 #: The paper's final goalie allocation (section 4.2), by angle.
 PAPER_GOALIE_PATTERN = ("left fast", "left slow", "right slow", "right fast")
 #: Display names and colours of the paper sweeps' entry labels.
@@ -431,7 +434,7 @@ COLORS = {"qlearning": "tab:orange", "eq_paper": "tab:blue", "eq": "tab:green", 
 def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, float]:
     """The metrics of one evaluation row.
 
-    Ball: ``steps`` (a miss counts as the time limit) and ``success_rate``. Goalie:
+    Ball: ``steps`` (a miss counts as the time limit) and ``success_rate``. Goalie also:
     ``save_rate`` (a success is a save: every default shot is on target), ``between_fraction``
     (rewarded steps per step: the time between ball and goal, eq. 32) and ``saved_length``,
     recovered exactly from ``mean_steps_to_goal = s * saved_length + (1 - s) * limit``.
@@ -465,16 +468,13 @@ def fmt_ci(row: dict[str, Any] | None, metric: str, limit: float, scale: float =
 
 
 def read_basis(run_dir: Path) -> dict[int, int]:
-    """``eq/n_basis`` after each trial, from ``progress.csv`` (SB3's CSV logger writes a row per
-    episode with ``log_interval: 1``, with ``time/episodes``).
-    """
-    path, out = run_dir / "progress.csv", {}
-    if path.is_file():
-        with open(path, newline="", encoding="utf-8") as fh:
-            for row in csv.DictReader(fh):
-                if row.get("time/episodes") and row.get("eq/n_basis"):
-                    out[int(float(row["time/episodes"]))] = int(float(row["eq/n_basis"]))
-    return out
+    """``eq/n_basis`` after each trial, from ``progress.csv`` (a row per episode with ``log_interval: 1``)."""
+    rows = read_csv(run_dir / "progress.csv")
+    return {
+        int(float(r["time/episodes"])): int(float(r["eq/n_basis"]))
+        for r in rows
+        if r.get("time/episodes") and r.get("eq/n_basis")
+    }
 
 
 def basis_at(per_trial: dict[int, int], trials: int, initial: int | None) -> float:
@@ -511,7 +511,7 @@ class PaperGroup:
         return int(np.prod(kw.get("grid") or [DEFAULT_CELLS_PER_AXIS] * d))
 
 
-def _stats(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
+def stats_of(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
     """``key`` and :func:`stats_row` of every metric of per-seed rows."""
     out: dict[str, Any] = {**key, "n_seeds": len(rows)}
     for name in rows[0] if rows else ():
@@ -519,140 +519,179 @@ def _stats(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
     return out
 
 
-def paper_curves(task: PaperTask, groups: list[PaperGroup], limit: int) -> list[dict[str, Any]]:
-    """Mean and CI over seeds of every metric and ``n_basis``, per group, rule and evaluation point."""
-    per: dict[tuple[str, str, int], list[dict[str, float]]] = {}
-    for g in groups:
-        for run, basis in zip(g.runs, g.basis, strict=True):
-            for r in run.evaluations():
-                metrics = task_metrics(task, r, limit) | {"n_basis": basis_at(basis, r["trials"], g.initial)}
-                per.setdefault((g.key, r["rule"], r["trials"]), []).append(metrics)
-    return [_stats(v, group=g, rule=r, trials=t) for (g, r, t), v in sorted(per.items(), key=_order(groups))]
-
-
-def _order(groups: list[PaperGroup]) -> Callable[[Any], Any]:
-    """Sort key of ``((group, rule, ...), value)`` items: the groups' order, then the rest."""
-    keys = [g.key for g in groups]
-    return lambda item: (keys.index(item[0][0]), *item[0][1:])
-
-
-def paper_basis(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any]]:
-    """Basis functions after every trial (mean, CI, min, max over seeds) beside the paper's."""
-    rows = []
-    for g in (g for g in groups if g.initial is not None):
-        for trials in range(max(max(b, default=0) for b in g.basis) + 1):
-            values = [basis_at(b, trials, g.initial) for b in g.basis]
-            row = {"group": g.key, "trials": trials, "n_seeds": len(values), **stats_row("n_basis", values)}
-            rows.append(row | {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)})
-    return rows
-
-
-def paper_allocations(task: PaperTask, groups: list[PaperGroup]) -> list[dict[str, Any]]:
-    """The final basis functions of every EQ seed: centre, width and greedy action, by centre."""
-    rows = []
-    for g in groups:
-        for run, policy in zip(g.runs, g.policies, strict=False):
-            greedy = policy.q_values(policy.mu_np).argmax(axis=1)
-            for rank, m in enumerate(np.lexsort(policy.mu_np.T[::-1])):
-                row = {
-                    "group": g.key,
-                    "seed": run.status.get("seed"),
-                    "n_basis": policy.n_basis,
-                    "rank": rank,
-                }
-                row["greedy_action"] = task.action_names[int(greedy[m])]
-                for i, value in enumerate(policy.mu_np[m]):
-                    row |= {f"center_{i}": float(value), f"sigma_{i}": float(np.sqrt(policy.cov_np[m][i, i]))}
-                rows.append(row)
-    return rows
-
-
-def representative(task: PaperTask, g: PaperGroup) -> int:
-    """A representative seed of a group: the most common final count; among those, the final
-    headline metric (Boltzmann rule) closest to their median.
-    """
-    counts = [p.n_basis for p in g.policies]
-    mode = max(set(counts), key=lambda v: (counts.count(v), -v))
-    pool = [i for i, c in enumerate(counts) if c == mode]
-    key = "success_rate" if task.name == "goalie" else "mean_steps_to_goal"
-    values = [[r for r in g.runs[i].evaluations() if r["rule"] == "stochastic"][-1][key] for i in pool]
-    return pool[int(np.argmin(np.abs(np.array(values) - np.median(values))))]
-
-
-def paper_robustness(task: PaperTask, groups: list[PaperGroup], limit: int) -> list[dict[str, Any]]:
-    """The final models in every robustness condition (``robustness.csv`` of each run): mean and CI
-    over seeds of each metric and of its paired change from the same seed's nominal env (``delta_*``).
-    """
-    per: dict[tuple[str, str, str], list[dict[str, float]]] = {}
-    for g in groups:
-        for path in (run.run_dir / "robustness.csv" for run in g.runs):
-            with open(path, newline="", encoding="utf-8") if path.is_file() else io.StringIO() as fh:
-                found = {
-                    (r["condition"], r["rule"]): task_metrics(task, r, limit) for r in csv.DictReader(fh)
-                }
-            for (condition, rule), m in found.items():
-                base = found.get(("nominal", rule), m)
-                per.setdefault((g.key, condition, rule), []).append(
-                    m | {f"delta_{k}": m[k] - base[k] for k in m}
-                )
-    return [
-        _stats(v, task=task.name, group=g, condition=c, rule=r, time_limit=limit)
-        for (g, c, r), v in per.items()  # the groups in order, each as its robustness.csv
-    ]
-
-
-def _pick(rows: Sequence[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
+def pick(rows: Sequence[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
+    """The first row with these values."""
     return next((r for r in rows if all(r.get(k) == v for k, v in where.items())), None)
-
-
-def _md_table(header: Sequence[str], body: Iterable[Sequence[str]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    return [*lines, *("| " + " | ".join(row) + " |" for row in body), ""]
 
 
 @dataclass
 class PaperTables:
-    """What :func:`report_paper` computes of one task, for its figures and ``tables.md``."""
+    """Everything :func:`report_paper` shows of one task's sweep, read back by :meth:`read`."""
 
     task: PaperTask
     groups: list[PaperGroup]
     limit: int
     scripted: dict[str, dict[str, float]]
-    curves: list[dict[str, Any]]
-    basis: list[dict[str, Any]]
-    allocation: list[dict[str, Any]]
-    robustness: list[dict[str, Any]]
+    failures: list[dict[str, Any]]
+    curves: list[dict[str, Any]] = field(default_factory=list)
+    basis: list[dict[str, Any]] = field(default_factory=list)
+    allocation: list[dict[str, Any]] = field(default_factory=list)
+    robustness: list[dict[str, Any]] = field(default_factory=list)
+
+    @classmethod
+    def read(cls, folder: str | Path) -> PaperTables:
+        """Read a paper sweep folder back; the scripted policy is measured here by
+        :func:`eqsb3.evaluation.evaluate_conditions` with the runs' own evaluation settings.
+
+        :raises FileNotFoundError: when it has no completed run
+        :raises ValueError: when its env is not one of the paper's tasks
+        """
+        import gymnasium as gym
+
+        from eqsb3.config import load_config, resolve_algorithm
+
+        runs, failures = find_runs(folder)
+        if not runs:
+            raise FileNotFoundError(f"no completed run folder under {folder}")
+        groups = [
+            PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml")))
+            for k, v in by_group(runs).items()
+        ]
+        first = groups[0].config
+        if first.env.id not in PAPER_TASKS:
+            raise ValueError(
+                f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {first.env.id!r}"
+            )
+        task = PAPER_TASKS[first.env.id]
+        for g in groups:
+            g.basis = [read_basis(run.run_dir) for run in g.runs]
+            if g.config.algo.name == "eq":
+                algo = resolve_algorithm(g.config.algo.name)
+                g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
+        env = gym.make(first.env.id, **first.env.kwargs)
+        limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
+        env.close()
+        ev = first.callbacks.evaluation
+        scripted_rows = evaluate_conditions(
+            FunctionPolicy(task.scripted),
+            first.env.id,
+            first.env.kwargs,
+            ev.conditions,
+            ev.n_episodes,
+            ["greedy"],
+            ev.seed,
+            ev.n_envs,
+        )
+        tables = cls(
+            task,
+            groups,
+            limit,
+            {r["condition"]: task_metrics(task, r, limit) for r in scripted_rows},
+            failures,
+        )
+        tables.compute()
+        return tables
+
+    def compute(self) -> None:
+        """The curves, basis counts, allocations and robustness rows (the CSVs)."""
+        task, groups, keys = self.task, self.groups, [g.key for g in self.groups]
+        curves: dict[tuple[str, str, int], list[dict[str, float]]] = {}
+        robust: dict[tuple[str, str, str], list[dict[str, float]]] = {}
+        for g in groups:
+            for run, basis in zip(g.runs, g.basis, strict=True):
+                for r in run.evaluations():
+                    m = task_metrics(task, r, self.limit) | {
+                        "n_basis": basis_at(basis, r["trials"], g.initial)
+                    }
+                    curves.setdefault((g.key, r["rule"], r["trials"]), []).append(m)
+                found = {
+                    (r["condition"], r["rule"]): task_metrics(task, r, self.limit)
+                    for r in read_csv(run.run_dir / "robustness.csv")
+                }
+                for (condition, rule), m in found.items():  # with the paired change from the nominal env
+                    base = found.get(("nominal", rule), m)
+                    robust.setdefault((g.key, condition, rule), []).append(
+                        m | {f"delta_{k}": m[k] - base[k] for k in m}
+                    )
+            if g.initial is not None:
+                for trials in range(max(max(b, default=0) for b in g.basis) + 1):
+                    values = [basis_at(b, trials, g.initial) for b in g.basis]
+                    row = {
+                        "group": g.key,
+                        "trials": trials,
+                        "n_seeds": len(values),
+                        **stats_row("n_basis", values),
+                    }
+                    self.basis.append(
+                        row | {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
+                    )
+            for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
+                greedy = policy.q_values(policy.mu_np).argmax(axis=1)
+                for rank, m in enumerate(np.lexsort(policy.mu_np.T[::-1])):
+                    row = {
+                        "group": g.key,
+                        "seed": run.status.get("seed"),
+                        "n_basis": policy.n_basis,
+                        "rank": rank,
+                    }
+                    row["greedy_action"] = task.action_names[int(greedy[m])]
+                    for i, value in enumerate(policy.mu_np[m]):
+                        row |= {
+                            f"center_{i}": float(value),
+                            f"sigma_{i}": float(np.sqrt(policy.cov_np[m][i, i])),
+                        }
+                    self.allocation.append(row)
+        ordered = sorted(curves.items(), key=lambda item: (keys.index(item[0][0]), *item[0][1:]))
+        self.curves = [stats_of(v, group=g, rule=r, trials=t) for (g, r, t), v in ordered]
+        self.robustness = [
+            stats_of(v, task=task.name, group=g, condition=c, rule=r, time_limit=self.limit)
+            for (g, c, r), v in robust.items()  # the groups in order, each as its robustness.csv
+        ]
+
+    def representative(self, g: PaperGroup) -> int:
+        """A representative seed of a group: the most common final count; among those, the final
+        headline metric (Boltzmann rule) closest to their median."""
+        counts = [p.n_basis for p in g.policies]
+        mode = max(set(counts), key=lambda v: (counts.count(v), -v))
+        pool = [i for i, c in enumerate(counts) if c == mode]
+        key = "success_rate" if self.task.name == "goalie" else "mean_steps_to_goal"
+        values = [[r for r in g.runs[i].evaluations() if r["rule"] == "stochastic"][-1][key] for i in pool]
+        return pool[int(np.argmin(np.abs(np.array(values) - np.median(values))))]
+
+    def series(
+        self, rows: list[dict[str, Any]], g: PaperGroup, metric: str, scale: float = 1.0, **where: Any
+    ) -> Series:
+        """A group's curve of a metric against trials, from rows of :func:`stats_row` columns."""
+        sel = [r for r in rows if r["group"] == g.key and all(r[k] == v for k, v in where.items())]
+        x, mean, high = (
+            np.array([r[k] for r in sel], float) for k in ("trials", metric, f"{metric}_ci_high")
+        )
+        return Series(
+            g.label,
+            x,
+            mean * scale,
+            (high - mean) * scale,
+            COLORS.get(g.key),
+            None if "rule" not in where else "o",
+        )
 
     def figures(self, out: Path) -> list[Path]:
         """``<task>_curves.png``, ``<task>_basis.png``, ``<task>_allocation.png``."""
-        task, limit = self.task, self.limit
-        panels = []
+        task, limit, panels = self.task, self.limit, []
         for metric, ylabel, scale in task.metrics:
             ref = self.scripted.get("nominal", {}).get(metric, math.nan) * scale
             refs = [(ref, "scripted policy (same placements)", "--")] if not math.isnan(ref) else []
             refs += [(limit, f"time limit ({limit})", ":")] if metric == "steps" else []
             ylim = (0.0, metric_range(metric, limit)[1] * scale)
             for rule in RULES:
-                series = []
-                for g in self.groups:
-                    sel = [r for r in self.curves if r["group"] == g.key and r["rule"] == rule]
-                    x, mean, high = (
-                        np.array([r[k] for r in sel], float) for k in ("trials", metric, f"{metric}_ci_high")
-                    )
-                    series.append(Series(g.label, x, mean * scale, (high - mean) * scale, COLORS.get(g.key)))
+                series = [self.series(self.curves, g, metric, scale, rule=rule) for g in self.groups]
                 panels.append(
                     Panel(RULE_TITLES[rule], "trials (training episodes)", ylabel, series, refs, ylim)
                 )
         n = max((r["n_seeds"] for r in self.curves), default=0)
         title = f"{task.title}: mean over {n} seeds, 95% t-bands (clipped to the metric's range)"
         written = [plot_panels(panels, out / f"{task.name}_curves.png", title, 2)]
-        series = []
-        for g in (g for g in self.groups if g.initial is not None):
-            sel = [r for r in self.basis if r["group"] == g.key]
-            x, mean, high = (
-                np.array([r[k] for r in sel], float) for k in ("trials", "n_basis", "n_basis_ci_high")
-            )
-            series.append(Series(g.label, x, mean, high - mean, COLORS.get(g.key), None))
+        series = [self.series(self.basis, g, "n_basis") for g in self.groups if g.initial is not None]
         if task.paper_basis:
             x, y = (np.array(v, float) for v in zip(*sorted(task.paper_basis.items()), strict=True))
             series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
@@ -671,16 +710,14 @@ class PaperTables:
 
     def allocation_figure(self, groups: list[PaperGroup], path: Path) -> Path:
         """The final allocation of a representative seed per EQ group (:mod:`eqsb3.basis_figure`)."""
-        import matplotlib.pyplot as plt
-
         from eqsb3.basis_figure import plot_basis_allocation
 
         task, one_d = self.task, self.task.name == "goalie"
-        fig, axes = plt.subplots(
+        fig, axes = pyplot().subplots(
             1, len(groups), figsize=(7.0 * len(groups), 4.6 if one_d else 5.6), squeeze=False
         )
         for ax, g in zip(axes[0], groups, strict=True):
-            i = representative(task, g)
+            i = self.representative(g)
             title = f"{g.label}, seed {g.runs[i].status.get('seed')}: {g.policies[i].n_basis} functions"
             plot_basis_allocation(g.policies[i], ax, title, task.action_names, task.axis_labels)
             if one_d:  # the reward band of eq. 32, and the angles where the ball is in the goal (eq. 31)
@@ -689,9 +726,7 @@ class PaperTables:
                 ax.set_xlim(60, 300)
         fig.suptitle(f"{task.title}: final allocation of a representative seed (colour: greedy action)")
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return path
+        return save(fig, path)
 
     def markdown(self) -> list[str]:
         """The task's part of ``tables.md``."""
@@ -709,20 +744,20 @@ class PaperTables:
         names = [g.label for g in groups]
 
         def cells(rows: list[dict[str, Any]], metric: str, scale: float, **where: Any) -> list[str]:
-            return [fmt_ci(_pick(rows, group=g.key, **where), metric, limit, scale) for g in groups]
+            return [fmt_ci(pick(rows, group=g.key, **where), metric, limit, scale) for g in groups]
 
         for metric, label, scale in task.metrics:
             for rule in RULES:
                 points = sorted({r["trials"] for r in self.curves if r["rule"] == rule})
                 body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
-                lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *_md_table(["trials", *names], body)]
+                lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *md_table(["trials", *names], body)]
         groups = [g for g in groups if g.initial is not None]
         body = [
             [str(t), fmt(task.paper_basis.get(t)), *cells(self.basis, "n_basis", 1, trials=t)]
             for t in task.basis_points
         ]
         lines += ["**Basis functions after N trials** (mean [95% CI] over seeds)", ""]
-        lines += _md_table(["trials", "paper", *(g.label for g in groups)], body)
+        lines += md_table(["trials", "paper", *(g.label for g in groups)], body)
         for g in (g for g in groups if g.config.callbacks.unification.enabled):
             seeds = [run.status.get("seed") for run in g.runs]
             rows = [r for r in self.allocation if r["group"] == g.key]
@@ -743,69 +778,25 @@ class PaperTables:
         for rule in RULES if conditions else ():
             body = []
             for c in conditions:
-                deltas = [_pick(self.robustness, group=g.key, condition=c, rule=rule) for g in groups]
-                deltas = [
-                    "" if d is None or c == "nominal" else f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})"
-                    for d in deltas
-                ]
+                deltas = [pick(self.robustness, group=g.key, condition=c, rule=rule) for g in groups]
                 row = cells(self.robustness, metric, scale, condition=c, rule=rule)
-                body.append(
-                    [
-                        c,
-                        fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale),
-                        *(a + b for a, b in zip(row, deltas, strict=True)),
-                    ]
-                )
+                row = [
+                    text
+                    + (
+                        ""
+                        if d is None or c == "nominal"
+                        else f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})"
+                    )
+                    for text, d in zip(row, deltas, strict=True)
+                ]
+                body.append([c, fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale), *row])
             lines += [
                 "",
                 f"**Robustness: {label} of the final models, {RULE_TITLES[rule]}** (Δ: paired change)",
                 "",
             ]
-            lines += _md_table(["condition", "scripted", *names], body)
+            lines += md_table(["condition", "scripted", *names], body)
         return lines
-
-
-def read_paper_sweep(folder: str | Path) -> tuple[PaperTables, list[dict[str, Any]]]:
-    """Read a paper sweep folder back and compute everything its report shows.
-
-    The scripted policy is measured here, by :func:`eqsb3.evaluation.evaluate_conditions` with
-    the runs' own evaluation settings: the same protocol, placements and conditions.
-
-    :raises FileNotFoundError: when it has no completed run
-    :raises ValueError: when its env is not one of the paper's tasks
-    """
-    import gymnasium as gym
-
-    from eqsb3.config import load_config, resolve_algorithm
-
-    runs, failures = find_runs(folder)
-    if not runs:
-        raise FileNotFoundError(f"no completed run folder under {folder}")
-    groups = [
-        PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml"))) for k, v in by_group(runs).items()
-    ]
-    first = groups[0].config
-    if first.env.id not in PAPER_TASKS:
-        raise ValueError(f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {first.env.id!r}")
-    task = PAPER_TASKS[first.env.id]
-    for g in groups:
-        g.basis = [read_basis(run.run_dir) for run in g.runs]
-        if g.config.algo.name == "eq":
-            algo = resolve_algorithm(g.config.algo.name)
-            g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
-    env = gym.make(first.env.id, **first.env.kwargs)
-    limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
-    env.close()
-    ev = first.callbacks.evaluation
-    policy = FunctionPolicy(task.scripted)
-    rows = evaluate_conditions(
-        policy, first.env.id, first.env.kwargs, ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs
-    )
-    scripted_metrics = {r["condition"]: task_metrics(task, r, limit) for r in rows}
-    curves, basis = paper_curves(task, groups, limit), paper_basis(task, groups)
-    allocation, robust = paper_allocations(task, groups), paper_robustness(task, groups, limit)
-    tables = PaperTables(task, groups, limit, scripted_metrics, curves, basis, allocation, robust)
-    return tables, failures
 
 
 def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str, Any]) -> list[Path]:
@@ -830,8 +821,8 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
     ]
     written, robust, runs, scripted_rows, sweeps = [], [], [], [], []
     for folder in folders:
-        tables, failures = read_paper_sweep(folder)
-        task = tables.task
+        tables = PaperTables.read(folder)
+        task, failures = tables.task, tables.failures
         for name in ("curves", "basis", "allocation"):
             write_csv(out / f"{task.name}_{name}.csv", getattr(tables, name))
             written.append(out / f"{task.name}_{name}.csv")
@@ -864,19 +855,18 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
 
 def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
     """Bars of each task's headline metric per condition and group, one panel per rule, with
-    95% whiskers clipped to the metric's range.
-    """
-    import matplotlib.pyplot as plt
-
+    95% whiskers clipped to the metric's range."""
     tasks = [t for t in PAPER_TASKS.values() if any(r["task"] == t.name for r in rows)]
-    fig, axes = plt.subplots(max(1, len(tasks)), 2, figsize=(14, 4.2 * max(1, len(tasks))), squeeze=False)
+    fig, axes = pyplot().subplots(
+        max(1, len(tasks)), 2, figsize=(14, 4.2 * max(1, len(tasks))), squeeze=False
+    )
     for ax_row, task in zip(axes, tasks, strict=False):
         (metric, ylabel, scale), sel = task.metrics[0], [r for r in rows if r["task"] == task.name]
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
         for ax, rule in zip(ax_row, RULES, strict=True):
             for k, g in enumerate(groups):
                 pts = [
-                    (c, _pick(sel, group=g, condition=name, rule=rule)) for c, name in enumerate(conditions)
+                    (c, pick(sel, group=g, condition=name, rule=rule)) for c, name in enumerate(conditions)
                 ]
                 pts = [(c - 0.4 + 0.8 / len(groups) * (k + 0.5), r) for c, r in pts if r is not None]
                 low, high = metric_range(metric, pts[0][1]["time_limit"]) if pts else (0, 1)
@@ -885,14 +875,14 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
                     np.clip([r[f"{metric}_ci_{s}"] for _, r in pts], low, high) for s in ("low", "high")
                 )
                 err = np.clip([y - lo, hi - y], 0, None) * scale
-                label = LABELS.get(g, g)
+                width = 0.8 / len(groups)
                 ax.bar(
                     [x for x, _ in pts],
                     y * scale,
-                    0.8 / len(groups),
+                    width,
                     yerr=err,
                     color=COLORS.get(g),
-                    label=label,
+                    label=LABELS.get(g, g),
                 )
             ax.set_xticks(range(len(conditions)), conditions, fontsize=8, rotation=15)
             ax.set(ylabel=ylabel, title=f"{task.title}: {RULE_TITLES[rule]}")
@@ -900,9 +890,7 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
         ax_row[-1].legend(fontsize=8)
     fig.suptitle("Robustness: the final models in envs they were not trained in (whiskers: 95% t-interval)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 # ----------------------------------------------------------------------------- provenance
@@ -925,18 +913,14 @@ def manifest(command: str, started: float, **extra: Any) -> dict[str, Any]:
     import torch
 
     commit, dirty = git_state()
+    versions = {"python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__}
     return {
         "command": command,
         "commit": commit,
         "dirty": dirty,
         "started": datetime.fromtimestamp(started).isoformat(timespec="seconds"),
         "wall_time_s": round(time.time() - started, 1),
-        "versions": {
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "torch": torch.__version__,
-            "stable_baselines3": stable_baselines3.__version__,
-        },
+        "versions": versions | {"stable_baselines3": stable_baselines3.__version__},
         **extra,
     }
 
@@ -952,11 +936,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("folders", nargs="+", metavar="FOLDER", help="sweep folders (or log dirs of runs)")
     parser.add_argument("--out", metavar="DIR", help="where to write (default: the folder itself)")
     parser.add_argument("--rule", action="append", choices=RULES, help="rules to draw (default: all found)")
-    parser.add_argument(
-        "--paper",
-        action="store_true",
-        help="the paper's reproduction from the paper_ball / paper_goalie sweeps",
-    )
+    parser.add_argument("--paper", action="store_true", help="the paper's reproduction from its two sweeps")
     return parser
 
 
@@ -964,28 +944,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.report``."""
     args = build_parser().parse_args(argv)
     started = time.time()
-    for folder in args.folders:
-        if not Path(folder).is_dir():
-            print(
-                f"{PROG}: error: FOLDER: expected a folder, found no such folder {folder!r}", file=sys.stderr
-            )
-            return 2
+    missing = [f for f in args.folders if not Path(f).is_dir()]
+    error = f"expected a folder, found no such folder {missing[0]!r}" if missing else None
+    if not error and not args.paper and len(args.folders) != 1:
+        error = f"expected one folder without --paper, found {len(args.folders)}"
     try:
+        if error:
+            raise ValueError(error)
         if args.paper:
             out = Path(args.out or "results/paper")
             command = "python -m eqsb3.report --paper " + " ".join(args.folders) + f" --out {out}"
             written = report_paper(args.folders, out, manifest(command, started))
             print(f"{PROG}: {len(written)} files -> {out}")
             return 0
-        if len(args.folders) != 1:
-            print(
-                f"{PROG}: error: FOLDER: expected one folder without --paper, found {len(args.folders)}",
-                file=sys.stderr,
-            )
-            return 2
         outputs = report_sweep(args.folders[0], args.out, rules=args.rule)
     except FileNotFoundError as exc:
         print(f"{PROG}: error: FOLDER: expected completed runs, found none ({exc})", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"{PROG}: error: FOLDER: {exc}", file=sys.stderr)
         return 2
     print(outputs.markdown.read_text(), end="")
     print(f"{PROG}: {outputs.png}, {outputs.markdown}, {outputs.csv}")

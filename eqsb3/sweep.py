@@ -3,37 +3,18 @@
 ::
 
     python -m eqsb3.sweep --config configs/compare_ball.yaml              # a process pool, one run per core
-    python -m eqsb3.sweep --config compare_ball --backend ray             # a local Ray instance
     python -m eqsb3.sweep --config compare_ball --backend ray --address auto   # join an existing cluster
     python -m eqsb3.sweep --config compare_ball --seed 0 1 --set budget.n_episodes=20 --dry-run
 
-A sweep config is a YAML mapping (every key but ``configs`` is optional)::
-
-    name: null            # the sweep folder under --log-dir; null: the sweep file's stem
-    configs:              # base training configs: shipped names or paths (relative paths are
-      - ball_eq           #   tried from the working directory, then from the sweep file's folder)
-      - config: ball_dqn  # or a mapping:
-        label: dqn        #   the cell group's name (default: the config's own name)
-        set: {algo.kwargs.learning_rate: 0.0005}           # overrides of this config only
-        grid: {algo.kwargs.batch_size: [32, 64]}           # a grid of this config only
-    seeds: [0, 1, 2]      # every cell is run once per seed
-    envs: null            # optional env axis: ids or {id, kwargs, label}; each sets env.id and env.kwargs.*
-    set: {}               # overrides of every cell (dotted keys, as the trainer's --set)
-    grid: {}              # dotted key -> list of values; the cells are the Cartesian product
-    overrides: []         # KEY=VALUE strings applied to every cell last (--set appends here)
-    plot: true            # draw learning curves and the final-metrics table at the end
-
-A *cell* is one base config with one combination of env and grid values, run for one seed:
-an ordinary :func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/``, where the group is the
-label followed by the values that vary (``ball_eq,threshold=0.1``). Overrides apply in this
-order: the base file, the sweep's ``set``, the entry's ``set``, the env, the grid values,
-``overrides``. The sweep folder gets ``sweep.yaml``, ``sweep_summary.csv`` / ``.json`` and the
-report of :mod:`eqsb3.report`. Re-running resumes (cells with a completed run of exactly their
-resolved config are skipped); a failed or killed cell fails alone; Ctrl-C saves the running
-cells' models (exit 130); one sweep at a time holds a folder. Backends: ``local`` (a worker
-process per cell, ``--max-concurrent`` at once) or ``ray`` (a Ray task per cell, ``--address``
-to join a cluster whose nodes share the log dir). Config errors: one line naming the key,
-exit 2, before anything runs; exit 1 when some cell failed.
+The keys of a sweep config are listed in ``configs/README.md``. A *cell* is one base config
+with one combination of env and grid values, run for one seed: an ordinary
+:func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/``, the group being the label and the
+values that vary (``ball_eq,threshold=0.1``). The sweep folder gets ``sweep.yaml``,
+``sweep_summary.csv`` / ``.json`` and the report of :mod:`eqsb3.report`. Re-running resumes
+(cells with a completed run of exactly their resolved config are skipped); a failed or killed
+cell fails alone; Ctrl-C saves the running cells' models (exit 130); one sweep at a time holds
+a folder. Config errors: one line naming the key, exit 2, before anything runs; exit 1 when
+some cell failed.
 """
 
 from __future__ import annotations
@@ -71,6 +52,7 @@ from eqsb3.schema import (
     apply_overrides,
     build,
     check_folder_name,
+    check_positive,
     check_seeds,
     describe_value,
     dump_yaml,
@@ -84,9 +66,8 @@ from eqsb3.schema import (
 PROG = "eqsb3.sweep"
 EXIT_CONFIG_ERROR, EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 2, 1, 130
 RAY_INSTALL_HINT = 'pip install "eqsb3[ray]"'
-RULE_METRICS = tuple(
-    f"{r}_{m}" for r in ("greedy", "stochastic") for m in ("mean_steps_to_goal", "success_rate")
-)
+RULES = ("greedy", "stochastic")
+RULE_METRICS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "success_rate"))
 METRIC_FIELDS = ("timesteps", "trials", "evaluated_after", *RULE_METRICS, "n_basis", "wall_time_s")
 CELL_FIELDS = ("cell", "group", "label", "config", "overrides", "seed", "algo", "env", "status", "skipped")
 SUMMARY_FIELDS: tuple[str, ...] = (*CELL_FIELDS, "run_dir", *METRIC_FIELDS, "host", "error")
@@ -116,7 +97,7 @@ class EnvChoice:
 
 @dataclass
 class SweepConfig:
-    """A whole sweep config (see the module docstring for each key)."""
+    """A whole sweep config (its keys: ``configs/README.md``)."""
 
     name: str | None = None
     configs: list[SweepEntry] = field(default_factory=list)
@@ -143,8 +124,7 @@ class Cell:
 
 @dataclass
 class SweepPlan:
-    """A validated sweep: its name (folder), config (with ``--set`` / ``--seed`` folded in),
-    cells (by group, then seed) and file (``None`` when built from data)."""
+    """A validated sweep: its name (folder), config, cells (by group, then seed) and file."""
 
     name: str
     spec: SweepConfig
@@ -154,8 +134,7 @@ class SweepPlan:
 
 @dataclass
 class SweepResult:
-    """What a sweep left behind: its folder, one summary row per cell (the keys of
-    :data:`SUMMARY_FIELDS`, ``overrides`` as a list, and ``traceback``), whether Ctrl-C stopped it."""
+    """What a sweep left behind: its folder, one summary row per cell, whether Ctrl-C stopped it."""
 
     sweep_dir: Path
     records: list[dict[str, Any]]
@@ -185,14 +164,16 @@ def mapping_overrides(mapping: dict[str, Any], where: str) -> list[str]:
     return [format_override(key, value) for key, value in mapping.items()]
 
 
-def _check_grid(grid: dict[str, Any], where: str) -> None:
-    """A grid's values must be non-empty lists of distinct values."""
+def check_grid(grid: dict[str, Any], where: str) -> None:
+    """A grid's values must be non-empty lists of distinct values.
+
+    :raises ConfigError: otherwise
+    """
     mapping_overrides(dict.fromkeys(grid), where)
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
-            raise ConfigError(
-                f"{where}.{key}", f"expected a non-empty list of values, found {describe_value(values)}"
-            )
+            found = describe_value(values)
+            raise ConfigError(f"{where}.{key}", f"expected a non-empty list of values, found {found}")
         if len({format_override(key, v) for v in values}) != len(values):
             raise ConfigError(f"{where}.{key}", f"expected distinct values, found {values!r}")
 
@@ -236,7 +217,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
             raise ConfigError(f"configs[{i}].config", "expected a config name or path, found none")
         check_label(f"configs[{i}].label", entry.label)
         mapping_overrides(entry.set, f"configs[{i}].set")
-        _check_grid(entry.grid, f"configs[{i}].grid")
+        check_grid(entry.grid, f"configs[{i}].grid")
     check_seeds("seeds", spec.seeds)
     if spec.envs is not None and not spec.envs:
         raise ConfigError("envs", "expected a non-empty list or null, found []")
@@ -246,15 +227,14 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
         check_label(f"envs[{i}].label", env.label)
         mapping_overrides({f"env.kwargs.{k}": v for k, v in env.kwargs.items()}, f"envs[{i}]")
     mapping_overrides(spec.set, "set")
-    _check_grid(spec.grid, "grid")
+    check_grid(spec.grid, "grid")
     for text in spec.overrides:
         parse_override(text)
     return spec
 
 
 def resolve_config(text: str, key: str, base_dir: Path | None = None) -> Path:
-    """The YAML file a config key names: a path (from the cwd, else from ``base_dir``: the
-    sweep or tune file's folder) or a shipped config's name.
+    """The YAML file a config key names: a path (from the cwd, else from ``base_dir``) or a shipped name.
 
     :raises ConfigError: when there is no such file or shipped config
     """
@@ -266,31 +246,18 @@ def resolve_config(text: str, key: str, base_dir: Path | None = None) -> Path:
         raise ConfigError(key, exc.message) from None
 
 
-def _short(value: Any) -> str:
+def short_text(value: Any) -> str:
     """A value as a folder-name fragment."""
     text = value if isinstance(value, str) else yaml.safe_dump(value, default_flow_style=True, width=10**9)
     return re.sub(r"[^A-Za-z0-9._+-]+", "_", str(text).removesuffix("\n...\n").strip()).strip("_") or "_"
 
 
-def _env_label(env: EnvChoice) -> str:
+def env_label(env: EnvChoice) -> str:
+    """An env choice's part of the group names."""
     if env.label is not None:
         return env.label
-    parts = [_short(env.id.rsplit("/", 1)[-1].rsplit(":", 1)[-1])] if env.id is not None else []
-    return ",".join(parts + [f"{k}={_short(v)}" for k, v in env.kwargs.items()])
-
-
-@dataclass
-class _Piece:
-    """One cell group before it has its name."""
-
-    index: int
-    entry: SweepEntry
-    data: dict[str, Any]
-    label: str
-    entry_set: list[str]
-    env_set: list[str]
-    env_part: str | None
-    grid_set: list[tuple[str, str, str]]  # (key, KEY=VALUE, short value)
+    parts = [short_text(env.id.rsplit("/", 1)[-1].rsplit(":", 1)[-1])] if env.id is not None else []
+    return ",".join(parts + [f"{k}={short_text(v)}" for k, v in env.kwargs.items()])
 
 
 def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True) -> SweepPlan:
@@ -300,73 +267,74 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True
     """
     common = mapping_overrides(spec.set, "set")
     envs: list[EnvChoice | None] = list(spec.envs) if spec.envs else [None]
-    pieces: list[_Piece] = []
+    # One piece per cell group: (entry index, entry, data, label, entry set, env set, env part, grid set)
+    pieces: list[
+        tuple[int, SweepEntry, dict[str, Any], str, list[str], list[str], str | None, list[Any]]
+    ] = []
     for i, entry in enumerate(spec.configs):
-        path = resolve_config(
-            entry.config, f"configs[{i}].config", source.parent if source is not None else None
-        )
+        path = resolve_config(entry.config, f"configs[{i}].config", source.parent if source else None)
         data = read_yaml(path, key=f"configs[{i}].config")
         try:
             own_name = from_dict(copy.deepcopy(data), name=path.stem).name
         except ConfigError as exc:
             raise ConfigError(exc.key, f"{exc.message} [in {entry.config}]") from None
-        entry_set = mapping_overrides(entry.set, f"configs[{i}].set")
-        grid = {**spec.grid, **entry.grid}
+        entry_set, grid = mapping_overrides(entry.set, f"configs[{i}].set"), {**spec.grid, **entry.grid}
         for env in envs:
-            env_set = [] if env is None else [format_override("env.id", env.id)] if env.id is not None else []
+            env_set = [format_override("env.id", env.id)] if env is not None and env.id is not None else []
             env_set += [format_override(f"env.kwargs.{k}", v) for k, v in (env.kwargs if env else {}).items()]
-            env_part = _env_label(env) if len(envs) > 1 and env is not None else None
+            env_part = env_label(env) if len(envs) > 1 and env is not None else None
             for values in itertools.product(*grid.values()):
-                grid_set = [(k, format_override(k, v), _short(v)) for k, v in zip(grid, values, strict=True)]
+                grid_set = [
+                    (k, format_override(k, v), short_text(v)) for k, v in zip(grid, values, strict=True)
+                ]
                 label = entry.label or own_name or path.stem
-                pieces.append(_Piece(i, entry, data, label, entry_set, env_set, env_part, grid_set))
+                pieces.append((i, entry, data, label, entry_set, env_set, env_part, grid_set))
     # A grid key is part of the group names where it takes more than one value (by its last
     # part, unless that is ambiguous).
     values_of: dict[str, set[str]] = collections.defaultdict(set)
     for piece in pieces:
-        for key, text, _ in piece.grid_set:
+        for key, text, _ in piece[7]:
             values_of[key].add(text)
     varying = [k for k in values_of if len(values_of[k]) > 1]
     last = collections.Counter(k.rsplit(".", 1)[-1] for k in varying)
     short_names = {k: k.rsplit(".", 1)[-1] if last[k.rsplit(".", 1)[-1]] == 1 else k for k in varying}
     names = [
         ",".join(
-            [p.label, *([p.env_part] if p.env_part else [])]
-            + [f"{short_names[k]}={v}" for k, _, v in p.grid_set if k in short_names]
+            [p[3], *([p[6]] if p[6] else [])]
+            + [f"{short_names[k]}={v}" for k, _, v in p[7] if k in short_names]
         )
         for p in pieces
     ]
-    identities = [
-        json.dumps([p.entry.config, p.entry_set, p.env_set, [t for _, t, _ in p.grid_set]]) for p in pieces
-    ]
+    identities = [json.dumps([p[1].config, p[4], p[5], [t for _, t, _ in p[7]]]) for p in pieces]
     sharing: dict[str, set[str]] = collections.defaultdict(set)
     for name, identity in zip(names, identities, strict=True):
         sharing[name].add(identity)
     cells: list[Cell] = []
     seen: dict[str, int] = {}
-    for name, identity, piece in zip(names, identities, pieces, strict=True):
+    for name, identity, (index, entry, data, label, entry_set, env_set, _, grid_set) in zip(
+        names, identities, pieces, strict=True
+    ):
         if len(sharing[name]) > 1 or len(name) > 120:  # a short hash keeps group names apart
             name = f"{name[:100]},{hashlib.sha1(identity.encode()).hexdigest()[:8]}"
         if name in seen:
-            raise ConfigError(
-                f"configs[{piece.index}]",
-                f"expected distinct cells, found {name!r} twice (configs[{seen[name]}] is the same)",
-            )
-        seen[name] = piece.index
-        varied = [*piece.entry_set, *piece.env_set, *(t for _, t, _ in piece.grid_set)]
+            message = f"expected distinct cells, found {name!r} twice (configs[{seen[name]}] is the same)"
+            raise ConfigError(f"configs[{index}]", message)
+        seen[name] = index
+        varied = [*entry_set, *env_set, *(t for _, t, _ in grid_set)]
         overrides = [*common, *varied, *spec.overrides, "logging.progress_bar=false"]
         for seed in spec.seeds:
             key = f"{name}/seed{seed}"
             try:
-                cell_data = apply_overrides(piece.data, overrides) | {"name": name, "seeds": [seed]}
-                config = from_dict(cell_data, name=name)
+                config = from_dict(
+                    apply_overrides(data, overrides) | {"name": name, "seeds": [seed]}, name=name
+                )
                 if config.resume is not None:
                     config.resume = str(Path(config.resume).resolve())
                 if check:
                     check_config(config)
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [cell {key}]") from None
-            cells.append(Cell(key, name, piece.label, piece.entry.config, varied, seed, to_dict(config)))
+            cells.append(Cell(key, name, label, entry.config, varied, seed, to_dict(config)))
     return SweepPlan(name=str(spec.name), spec=spec, cells=cells, source=source)
 
 
@@ -396,22 +364,17 @@ def load_sweep(
 ) -> SweepPlan:
     """Load and validate a sweep config file (a path or a shipped name such as ``compare_ball``).
 
-    :param path_or_name: the sweep file
     :param overrides: ``--set`` overrides of every cell
     :param seeds: replaces ``seeds`` (``--seed``)
     :param name: replaces ``name``
     :param check: also check every cell against the registry
-    :return: the plan
     :raises ConfigError: on any problem (one line naming the key)
     """
     path = find_config(path_or_name).resolve()
-    data = read_yaml(path)
-    data.update(
-        {
-            k: v
-            for k, v in (("seeds", None if seeds is None else list(seeds)), ("name", name))
-            if v is not None
-        }
+    data = (
+        read_yaml(path)
+        | ({"seeds": list(seeds)} if seeds is not None else {})
+        | ({"name": name} if name else {})
     )
     return sweep_from_dict(data, path.stem, overrides, check, source=path)
 
@@ -434,9 +397,9 @@ def record_from_run(run_dir: Path) -> dict[str, Any]:
     out = {k: status.get(k) for k in ("timesteps", "trials", "n_basis", "wall_time_s")}
     out.update(status=status.get("status", "failed"), run_dir=str(run_dir))
     out["evaluated_after"] = next((v.get("trials") for v in final.values()), None)
-    for rule in ("greedy", "stochastic"):
-        for metric in ("mean_steps_to_goal", "success_rate"):
-            out[f"{rule}_{metric}"] = (final.get(rule) or {}).get(metric)
+    for column in RULE_METRICS:
+        rule, metric = column.split("_", 1)
+        out[column] = (final.get(rule) or {}).get(metric)
     return out
 
 
@@ -444,12 +407,12 @@ def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, 
     """Run one cell: an ordinary trainer run of a resolved config, in a worker process."""
     from eqsb3.train import run
 
-    log_path, host = Path(log_dir), socket.gethostname()
-    before = set(run_dirs_of(log_path, config_data.get("name") or "?", seed))
+    log_path, host, group = Path(log_dir), socket.gethostname(), config_data.get("name") or "?"
+    before = set(run_dirs_of(log_path, group, seed))
     try:
         result = run(check_config(from_dict(copy.deepcopy(config_data))), seed, log_path)
     except Exception as exc:
-        new = [d for d in run_dirs_of(log_path, config_data.get("name") or "?", seed) if d not in before]
+        new = [d for d in run_dirs_of(log_path, group, seed) if d not in before]
         record = record_from_run(new[-1]) if new else {"run_dir": None}
         return record | {
             "status": "failed",
@@ -464,8 +427,7 @@ def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, 
 # ----------------------------------------------------------------------------- backends
 @dataclass
 class Job:
-    """A function call to run in a worker: its name (a cell's key, a trial's number), a
-    module-level function (workers import it by name) and its (picklable) arguments."""
+    """A call to run in a worker: its name, a module-level function and its (picklable) arguments."""
 
     key: str
     fn: Callable[..., Any]
@@ -474,9 +436,7 @@ class Job:
 
 @dataclass
 class Outcome:
-    """How a job ended: ``ok`` (``value`` is the function's return value), ``failed`` (it
-    raised, or its worker died), ``interrupted`` (Ctrl-C) or ``cancelled`` (never started),
-    with a one-line ``error`` and the worker's ``traceback``."""
+    """How a job ended: ``ok`` (``value``: what it returned), ``failed``, ``interrupted`` or ``cancelled``."""
 
     status: Literal["ok", "failed", "interrupted", "cancelled"]
     value: Any = None
@@ -501,7 +461,7 @@ def call_job(fn: Callable[..., Any], args: tuple[Any, ...]) -> Outcome:
                 signal.signal(signal.SIGINT, previous)
 
 
-def _init_worker() -> None:
+def init_worker() -> None:
     """Worker set-up: one torch thread, its own process group, Ctrl-C ignored until a job runs
     (the parent forwards one SIGINT on Ctrl-C, so a terminal's Ctrl-C does not arrive twice)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -530,9 +490,9 @@ def drive(
     settle: Callable[[Any], Outcome],
     interrupt: Callable[[list[Any]], None],
 ) -> bool:
-    """The loop of every backend: keep up to ``limit`` jobs running, taking the next job from
-    ``jobs`` only when one is free (a generator may decide it from the outcomes so far), and
-    report each outcome; on Ctrl-C, ask the running jobs to stop once and wait for them.
+    """The loop of every backend: keep up to ``limit`` jobs running, taking the next job only when
+    one is free (a generator may decide it from the outcomes so far), and report each outcome; on
+    Ctrl-C, ask the running jobs to stop once and wait for them. Returns whether Ctrl-C came.
     """
     source, running, interrupted = iter(jobs), {}, False
     while True:
@@ -554,10 +514,8 @@ def drive(
 def run_local(
     jobs: Iterable[Job], on_done: Callable[[Job, Outcome], None], max_workers: int | None = None
 ) -> bool:
-    """Run jobs in worker processes, each in a process of its own (a
-    :class:`concurrent.futures.ProcessPoolExecutor` of one), so that a worker killed by the OS
-    fails its own job only (see :func:`drive`).
-    """
+    """Run jobs each in a worker process of its own (a ``ProcessPoolExecutor`` of one), so that a
+    worker killed by the OS fails its own job only (see :func:`drive`)."""
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["eqsb3.train"])  # workers start fast
@@ -566,7 +524,7 @@ def run_local(
     pools: dict[concurrent.futures.Future[Outcome], concurrent.futures.ProcessPoolExecutor] = {}
 
     def submit(job: Job) -> concurrent.futures.Future[Outcome]:
-        pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_worker)
+        pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx, initializer=init_worker)
         future = pool.submit(call_job, job.fn, job.args)
         pools[future] = pool
         return future
@@ -603,10 +561,10 @@ def check_backend(
     :raises ConfigError: on a bad combination, or Ray asked for and missing
     """
     if backend not in choices:
-        found = f"{suggest(str(backend), list(choices))}, found {backend!r}"
-        raise ConfigError("--backend", f"expected {' or '.join(choices)}{found}")
-    if max_concurrent is not None and max_concurrent < 1:
-        raise ConfigError("--max-concurrent", f"expected a positive integer, found {max_concurrent}")
+        raise ConfigError(
+            "--backend", f"expected {' or '.join(choices)}{suggest(backend, choices)}, found {backend!r}"
+        )
+    check_positive("--max-concurrent", max_concurrent)
     if address is not None and backend != "ray":
         raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
     if backend == "ray":
@@ -616,23 +574,17 @@ def check_backend(
 def add_backend_options(parser: argparse.ArgumentParser, choices: Sequence[str], what: str) -> None:
     """``--backend``, ``--address``, ``--max-concurrent``, ``--log-dir``, ``--seed``, ``--set``, ``--name``.
 
-    :param parser: the tool's parser
-    :param choices: its backends, the default first
+    :param choices: the tool's backends, the default first
     :param what: what runs at once (``cells``, ``trials``)
     """
-    parser.add_argument("--backend", default=choices[0], choices=choices, help=f"default: {choices[0]}")
-    parser.add_argument(
-        "--address", metavar="ADDR", help="with --backend ray: join this cluster (auto, HOST:PORT)"
-    )
-    parser.add_argument(
-        "--max-concurrent", type=int, metavar="N", help=f"{what} at once (default: the cores)"
-    )
-    parser.add_argument("--log-dir", default="runs", help="where its folder goes (default: runs)")
-    parser.add_argument("--seed", type=int, nargs="+", metavar="N", help="seeds (replaces the config's)")
-    parser.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="override every run's key"
-    )
-    parser.add_argument("--name", help="its folder's name (replaces the config's name)")
+    add = parser.add_argument
+    add("--backend", default=choices[0], choices=choices, help=f"default: {choices[0]}")
+    add("--address", metavar="ADDR", help="with --backend ray: join this cluster (auto, HOST:PORT)")
+    add("--max-concurrent", type=int, metavar="N", help=f"{what} at once (default: the cores)")
+    add("--log-dir", default="runs", help="where its folder goes (default: runs)")
+    add("--seed", type=int, nargs="+", metavar="N", help="seeds (replaces the config's)")
+    add("--set", action="append", default=[], metavar="KEY=VALUE", help="override every run's key")
+    add("--name", help="its folder's name (replaces the config's name)")
 
 
 def import_ray() -> Any:
@@ -651,10 +603,8 @@ def import_ray() -> Any:
 
 @contextlib.contextmanager
 def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[Any]:
-    """Ray, initialized for the duration: reuses a running ``ray.init``; else starts a local
-    instance (``address`` ``None``, ``num_cpus`` CPUs) or joins the cluster at ``address``
-    (``auto``, ``HOST:PORT``, ``ray://HOST:PORT``), and shuts it down after.
-    """
+    """Ray for the duration: a running ``ray.init``, else a new local instance (``address`` ``None``,
+    ``num_cpus`` CPUs) or the cluster at ``address`` (``auto``, ``HOST:PORT``), shut down after."""
     ray = import_ray()
     if ray.is_initialized():
         yield ray
@@ -698,12 +648,29 @@ def run_ray(
                 with contextlib.suppress(Exception):
                     ray.cancel(ref)
 
-        def submit(job: Job) -> Any:
-            return task.remote(job.fn, job.args)
-
         return drive(
-            jobs, on_done, limit, submit, lambda refs: ray.wait(refs, num_returns=1)[0], settle, interrupt
+            jobs,
+            on_done,
+            limit,
+            lambda job: task.remote(job.fn, job.args),
+            lambda refs: ray.wait(refs, num_returns=1)[0],
+            settle,
+            interrupt,
         )
+
+
+def run_jobs(
+    jobs: Iterable[Job],
+    on_done: Callable[[Job, Outcome], None],
+    backend: str,
+    address: str | None,
+    max_concurrent: int | None,
+    n_jobs: int,
+) -> bool:
+    """Run jobs on a backend (``ray`` or ``local``, at most ``n_jobs`` local workers); whether Ctrl-C came."""
+    if backend == "ray":
+        return run_ray(jobs, on_done, address, max_concurrent)
+    return run_local(jobs, on_done, min(max_concurrent or default_workers(), n_jobs))
 
 
 # ----------------------------------------------------------------------------- the sweep
@@ -737,17 +704,37 @@ def write_summary(
 ) -> None:
     """Write ``sweep_summary.csv`` and ``sweep_summary.json`` (atomically)."""
     rows = relative_rows(records, sweep_dir)
-    write_csv(
-        sweep_dir / "sweep_summary.csv",
-        [r | {"overrides": "; ".join(r["overrides"])} for r in rows],
-        SUMMARY_FIELDS,
-    )
+    overrides = [r | {"overrides": "; ".join(r["overrides"])} for r in rows]
+    write_csv(sweep_dir / "sweep_summary.csv", overrides, SUMMARY_FIELDS)
     counts = dict(collections.Counter(r["status"] for r in records))
     source = str(plan.source) if plan.source is not None else None
-    write_json_atomic(
-        sweep_dir / "sweep_summary.json",
-        {"sweep": plan.name, "source": source, **info, "counts": counts, "cells": rows},
-    )
+    summary = {"sweep": plan.name, "source": source, **info, "counts": counts, "cells": rows}
+    write_json_atomic(sweep_dir / "sweep_summary.json", summary)
+
+
+@contextlib.contextmanager
+def sweep_lock(sweep_dir: Path) -> Iterator[None]:
+    """Hold ``<sweep>/.sweep.lock`` (an ``flock``, released even if the process dies), so that two
+    sweeps never run into the same folder at once (where there is no ``fcntl``: no lock).
+
+    :raises ConfigError: (key ``--log-dir``) when another process holds it
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        yield
+        return
+    path = sweep_dir / ".sweep.lock"
+    with open(path, "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            message = f"expected no other sweep running in {sweep_dir}, found one (it holds {path})"
+            raise ConfigError("--log-dir", message) from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def run_sweep(
@@ -768,46 +755,18 @@ def run_sweep(
     :param max_concurrent: cells running at once (default: the cores; on a cluster, no limit)
     :param plot: write the report of :mod:`eqsb3.report` (``None``: the sweep's ``plot``)
     :param quiet: print nothing but errors
-    :return: the summary
-    :raises ConfigError: on a bad backend option, Ray asked for and missing, or another sweep
-        running in the same folder
+    :raises ConfigError: on a bad backend option, Ray missing, or another sweep in the same folder
     """
     check_backend(backend, address, max_concurrent)
     sweep_dir = (Path(log_dir) / plan.name).resolve()
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with sweep_lock(sweep_dir):
-        return _run_sweep(
+        return locked_sweep(
             plan, sweep_dir, backend, address, max_concurrent, quiet, plan.spec.plot if plot is None else plot
         )
 
 
-@contextlib.contextmanager
-def sweep_lock(sweep_dir: Path) -> Iterator[None]:
-    """Hold ``<sweep>/.sweep.lock`` (an ``flock``, released even if the process dies), so that two
-    sweeps never run into the same folder at once (where there is no ``fcntl``: no lock).
-
-    :raises ConfigError: (key ``--log-dir``) when another process holds it
-    """
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows
-        yield
-        return
-    path = sweep_dir / ".sweep.lock"
-    with open(path, "a+") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise ConfigError(
-                "--log-dir", f"expected no other sweep running in {sweep_dir}, found one (it holds {path})"
-            ) from None
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
-
-
-def _run_sweep(
+def locked_sweep(
     plan: SweepPlan,
     sweep_dir: Path,
     backend: str,
@@ -818,8 +777,10 @@ def _run_sweep(
 ) -> SweepResult:
     """The body of :func:`run_sweep`, in a locked sweep folder."""
     again = f"python -m {PROG} --config {sweep_dir / 'sweep.yaml'} --log-dir {sweep_dir.parent}"
-    header = f"The sweep as run; repeat (or resume) it with\n{again}"
-    write_text_atomic(sweep_dir / "sweep.yaml", dump_yaml(_spec_data(plan), header))
+    write_text_atomic(
+        sweep_dir / "sweep.yaml",
+        dump_yaml(spec_data(plan), f"The sweep as run; repeat (or resume) it with\n{again}"),
+    )
 
     def say(text: str) -> None:
         if not quiet:
@@ -828,18 +789,13 @@ def _run_sweep(
     records: list[dict[str, Any]] = []
     todo: list[Cell] = []
     for cell in plan.cells:
-        record: dict[str, Any] = dict.fromkeys(SUMMARY_FIELDS) | {"traceback": None, "skipped": False}
-        record.update(cell=cell.key, group=cell.group, label=cell.label, config=cell.source, seed=cell.seed)
-        record.update(
-            overrides=list(cell.overrides), algo=cell.config["algo"]["name"], env=cell.config["env"]["id"]
-        )
+        algo, env = cell.config["algo"]["name"], cell.config["env"]["id"]
+        record = dict.fromkeys(SUMMARY_FIELDS) | {"traceback": None, "skipped": False, "status": "pending"}
+        record |= {"cell": cell.key, "group": cell.group, "label": cell.label, "config": cell.source}
+        record |= {"seed": cell.seed, "overrides": list(cell.overrides), "algo": algo, "env": env}
         done = find_completed(sweep_dir, cell)
-        if done is None:
-            todo.append(cell)
-        record.update(
-            record_from_run(done) | {"skipped": True} if done is not None else {"status": "pending"}
-        )
-        records.append(record)
+        todo += [cell] if done is None else []
+        records.append(record | (record_from_run(done) | {"skipped": True} if done is not None else {}))
     started = time.time()
     info: dict[str, Any] = {"backend": backend, "address": address, "finished": None}
     info["started"] = datetime.fromtimestamp(started).isoformat(timespec="seconds")
@@ -850,7 +806,6 @@ def _run_sweep(
     )
     index = {cell.key: i for i, cell in enumerate(plan.cells)}
     todo.sort(key=lambda c: (plan.spec.seeds.index(c.seed), index[c.key]))  # every group's first seed early
-    jobs = (Job(c.key, run_cell, (c.config, c.seed, str(sweep_dir))) for c in todo)
     finished = 0
 
     def on_done(job: Job, outcome: Outcome) -> None:
@@ -866,33 +821,26 @@ def _run_sweep(
         finished += 1
         metrics = [
             f"{r} {record[f'{r}_mean_steps_to_goal']:.1f}"
-            for r in ("greedy", "stochastic")
+            for r in RULES
             if record.get(f"{r}_mean_steps_to_goal") is not None
         ]
-        detail = (
-            f": {record['error']}"
-            if record.get("error")
-            else f" ({', '.join(metrics)} steps to the goal)"
-            if metrics
-            else ""
+        detail = f" ({', '.join(metrics)} steps to the goal)" if metrics else ""
+        say(
+            f"[{finished}/{len(todo)}] {job.key} {record['status']}"
+            + (f": {record['error']}" if record.get("error") else detail)
         )
-        say(f"[{finished}/{len(todo)}] {job.key} {record['status']}{detail}")
         write_summary(sweep_dir, plan, records, info)
 
-    interrupted = False
-    if todo and backend == "ray":
-        interrupted = run_ray(jobs, on_done, address, max_concurrent)
-    elif todo:
-        interrupted = run_local(jobs, on_done, min(max_concurrent or default_workers(), len(todo)))
+    jobs = (Job(c.key, run_cell, (c.config, c.seed, str(sweep_dir))) for c in todo)
+    interrupted = bool(todo) and run_jobs(jobs, on_done, backend, address, max_concurrent, len(todo))
     for record in records:
         if record["status"] == "pending":  # never started (Ctrl-C)
             record.update(status="cancelled", error="cancelled")
-    _mark_dead_attempts(sweep_dir, plan.cells, started)
+    mark_dead_attempts(sweep_dir, plan.cells, started)
     info.update(
         finished=datetime.now().isoformat(timespec="seconds"), wall_time_s=round(time.time() - started, 3)
     )
     write_summary(sweep_dir, plan, records, info)
-    result = SweepResult(sweep_dir, relative_rows(records, sweep_dir), interrupted)
     counts = collections.Counter(r["status"] for r in records)
     parts = [f"{counts[s]} {s}" for s in ("completed", "failed", "interrupted", "cancelled") if counts.get(s)]
     say(f"{plan.name}: {', '.join(parts)} ({n_skip} skipped) -> {sweep_dir / 'sweep_summary.csv'}")
@@ -906,10 +854,10 @@ def _run_sweep(
             say(f"plots: {outputs.png}, table: {outputs.markdown}")
         except Exception as exc:  # a plot must never fail a sweep whose runs are done
             print(f"{PROG}: warning: could not plot the sweep: {one_line(exc)}", file=sys.stderr)
-    return result
+    return SweepResult(sweep_dir, relative_rows(records, sweep_dir), interrupted)
 
 
-def _mark_dead_attempts(sweep_dir: Path, cells: Sequence[Cell], since: float) -> None:
+def mark_dead_attempts(sweep_dir: Path, cells: Sequence[Cell], since: float) -> None:
     """Mark ``failed`` the run folders of this sweep still ``running`` once every worker is done:
     their worker died (killed, out of memory), and the trainer had no chance to say so."""
     for cell in cells:
@@ -922,7 +870,7 @@ def _mark_dead_attempts(sweep_dir: Path, cells: Sequence[Cell], since: float) ->
                 write_json_atomic(run_dir / "status.json", status)
 
 
-def _spec_data(plan: SweepPlan) -> dict[str, Any]:
+def spec_data(plan: SweepPlan) -> dict[str, Any]:
     """The sweep config as plain data, with file paths made absolute (so sweep.yaml runs from anywhere)."""
     data = dataclasses.asdict(plan.spec)
     base = plan.source.parent if plan.source is not None else None
@@ -955,7 +903,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _raise_interrupt(signum: int, frame: Any) -> None:
+def raise_interrupt(signum: int, frame: Any) -> None:
+    """A signal handler: stop like Ctrl-C."""
     raise KeyboardInterrupt
 
 
@@ -964,7 +913,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     previous: Any = None
     with contextlib.suppress(ValueError):  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C
-        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+        previous = signal.signal(signal.SIGTERM, raise_interrupt)
     try:
         check_backend(args.backend, args.address, args.max_concurrent)
         plan = load_sweep(args.config, overrides=args.set, seeds=args.seed, name=args.name)
@@ -977,14 +926,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"{cell.key}\t{cell.config['algo']['name']}\t{'; '.join(cell.overrides) or '-'}\t{state}"
                 )
             return 0
-        result = run_sweep(
-            plan,
-            args.log_dir,
-            args.backend,
-            args.address,
-            args.max_concurrent,
-            False if args.no_plot else None,
-        )
+        plot = False if args.no_plot else None
+        result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
     except ConfigError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return EXIT_CONFIG_ERROR

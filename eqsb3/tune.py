@@ -7,38 +7,16 @@
     python -m eqsb3.tune --config tune_eq_ball --backend local --n-trials 20 # local worker processes
     python -m eqsb3.train --config runs/tune_eq_ball/best.yaml               # the best config, as is
 
-A tune config is a YAML mapping (every key is optional)::
-
-    name: null            # the tune folder under --log-dir; null: the tune file's stem
-    config: ball_eq       # the training config to tune (a shipped name or a path)
-    seeds: [0, 1, 2]      # every trial trains one run per seed; the objective is their mean
-    set: {}               # overrides of every trial run (dotted keys, as the trainer's --set)
-    overrides: []         # KEY=VALUE overrides applied after set (what --set adds)
-    objective:
-      after_trials: null  # the paper's metric after this many trials; null: budget.n_episodes.
-                          # It must be an evaluation point (callbacks.evaluation.at_trials,
-                          # or the budget's last trial with callbacks.evaluation.final)
-      rule: greedy        # the rule the tuned config is meant to act by: greedy (argmax, SB3's
-                          # predict(deterministic=True)) or stochastic (EQ: the Boltzmann rule, eq. 27)
-    space:                # dotted key -> a distribution, applied after set and overrides
-      callbacks.unification.a: {type: float, low: 0.1, high: 10.0, log: true}
-      callbacks.unification.min_basis: {type: int, low: 1, high: 8}
-      callbacks.unification.count_on: {type: categorical, choices: [reward, step]}
-    n_trials: 20          # trials (--n-trials replaces it)
-    sampler:
-      seed: 0             # seed of the TPE sampler (null: not reproducible)
-      n_startup_trials: 10  # random trials before TPE takes over
-
-The objective of a trial is the paper's metric after ``objective.after_trials`` trials by
+The keys of a tune config are listed in ``configs/README.md``. The objective of a trial is the
+paper's metric, mean steps to the goal after ``objective.after_trials`` trials by
 ``objective.rule`` (from each run's ``evaluations.csv``), averaged over the seeds; lower is
 better. The trials' runs are ordinary trainer runs in ``<log-dir>/<name>/trial_<n>/``; the tune
 folder also gets ``tune_trials.csv`` / ``tune_summary.json``, ``best.yaml`` (the best trial's
-full training config) and the report of :mod:`eqsb3.report` (one curve per trial). One search,
-two backends: Optuna's TPE proposes trials by ask-and-tell (``constant_liar`` for trials side by
-side) and they run on a backend of :mod:`eqsb3.sweep`, ``ray`` (default: Ray tasks, on a cluster
-with ``--address``) or ``local``; with the same sampler seed both propose the same trials.
-Searching needs Optuna; checking a tune config does not. Exit status: 0 a best config was
-written, 1 every trial failed, 2 config error, 130 Ctrl-C.
+full training config) and the report of :mod:`eqsb3.report`. Optuna's TPE proposes trials by
+ask-and-tell (``constant_liar`` for trials side by side) and they run on a backend of
+:mod:`eqsb3.sweep` (``ray``, the default, or ``local``); with the same sampler seed both propose
+the same trials. Exit status: 0 a best config was written, 1 every trial failed, 2 config
+error, 130 Ctrl-C.
 """
 
 from __future__ import annotations
@@ -61,6 +39,7 @@ from eqsb3.schema import (
     apply_overrides,
     build,
     check_folder_name,
+    check_positive,
     check_seeds,
     describe_value,
     format_override,
@@ -73,22 +52,21 @@ from eqsb3.sweep import (
     Outcome,
     add_backend_options,
     check_backend,
-    default_workers,
     resolve_config,
-    run_local,
-    run_ray,
+    run_jobs,
 )
 
 PROG = "eqsb3.tune"
 EXIT_CONFIG_ERROR, EXIT_ALL_FAILED, EXIT_INTERRUPTED = 2, 1, 130
 TRIAL_FIELDS: tuple[str, ...] = ("trial", "status", "objective", "params", "per_seed", "run_dirs", "error")
+BACKENDS = ("ray", "local")
 
 
 # ----------------------------------------------------------------------------- schema
 @dataclass
 class ParamSpace:
-    """The distribution of one tuned key: ``float``, ``int`` (``low`` to ``high`` inclusive,
-    ``log`` scale needs ``low > 0``) or ``categorical`` (``choices``)."""
+    """One tuned key: ``float``, ``int`` (``low`` to ``high`` inclusive; ``log`` needs ``low > 0``) or
+    ``categorical`` (``choices``)."""
 
     type: Literal["float", "int", "categorical"] = "float"
     low: float | None = None
@@ -99,10 +77,7 @@ class ParamSpace:
 
 @dataclass
 class ObjectiveConfig:
-    """The paper's metric: mean steps to the goal after ``after_trials`` trials (``None``: the
-    budget's ``n_episodes``) by ``rule``, the action rule the tuned config is meant to be used
-    with: ``greedy`` (the default, what ``predict(deterministic=True)`` and SB3's EvalCallback
-    do) or ``stochastic`` (EQ: the paper's Boltzmann rule, eq. 27)."""
+    """Mean steps to the goal after ``after_trials`` trials (``None``: ``budget.n_episodes``) by ``rule``."""
 
     after_trials: int | None = None
     rule: Literal["greedy", "stochastic"] = "greedy"
@@ -110,8 +85,7 @@ class ObjectiveConfig:
 
 @dataclass
 class SamplerConfig:
-    """Optuna's TPE sampler: its ``seed`` (``None``: not reproducible) and the random trials
-    before it models the results (``n_startup_trials``)."""
+    """Optuna's TPE sampler: its ``seed`` (``None``: not reproducible) and its random trials first."""
 
     seed: int | None = 0
     n_startup_trials: int = 10
@@ -119,7 +93,7 @@ class SamplerConfig:
 
 @dataclass
 class TuneConfig:
-    """A whole tune config (see the module docstring for each key)."""
+    """A whole tune config (its keys: ``configs/README.md``)."""
 
     name: str | None = None
     config: str = "ball_eq"
@@ -134,9 +108,8 @@ class TuneConfig:
 
 @dataclass
 class TunePlan:
-    """A checked tune config: its folder's name, the config, the parsed distributions, what a
-    trial needs (:func:`run_trial`: the base config's data, the fixed overrides, the seeds, the
-    objective) and the tune file."""
+    """A checked tune config: its folder's name, the config, the distributions, what a trial needs
+    (:func:`run_trial`: the base config's data, the fixed overrides, the seeds, the objective), the file."""
 
     name: str
     spec: TuneConfig
@@ -147,8 +120,8 @@ class TunePlan:
 
 @dataclass
 class TuneResult:
-    """What a search left behind: the tune folder, one row per trial (:data:`TRIAL_FIELDS`),
-    the best row and ``best.yaml`` (``None`` when every trial failed), whether Ctrl-C stopped it."""
+    """What a search left behind: the tune folder, one row per trial (:data:`TRIAL_FIELDS`), the
+    best row and ``best.yaml`` (``None`` when every trial failed), whether Ctrl-C stopped it."""
 
     tune_dir: Path
     trials: list[dict[str, Any]]
@@ -209,8 +182,11 @@ def run_trial(trial_data: dict[str, Any], params: dict[str, Any], name: str, log
 
 
 # ----------------------------------------------------------------------------- loading
-def _check_param(key: str, space: ParamSpace) -> list[Any]:
-    """Check one distribution; return the values to try the config with (its extremes)."""
+def param_extremes(key: str, space: ParamSpace) -> list[Any]:
+    """Check one distribution; return the values to try the config with (its extremes or choices).
+
+    :raises ConfigError: on a missing or inverted bound, or no choices
+    """
     where = f"space.{key}"
     if space.type == "categorical":
         if not space.choices:
@@ -231,11 +207,8 @@ def _check_param(key: str, space: ParamSpace) -> list[Any]:
 
 
 def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | None = None) -> TunePlan:
-    """Check a tune config and the configs its search space spans.
-
-    The base config with ``set`` and ``overrides`` is checked like the trainer checks a config,
-    and again with each distribution's bounds (or each choice), so a key or a range the
-    trainer would reject is reported now.
+    """Check a tune config, and the training configs its search space spans (the base with ``set``
+    and ``overrides``, and again with each distribution's bounds or choices) like the trainer does.
 
     :raises ConfigError: on the first problem (one line naming the key)
     """
@@ -245,8 +218,7 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     spec.name = spec.name if spec.name is not None else name or "tune"
     check_folder_name("name", spec.name)
     check_seeds("seeds", spec.seeds)
-    if spec.n_trials < 1:
-        raise ConfigError("n_trials", f"expected a positive integer, found {spec.n_trials}")
+    check_positive("n_trials", spec.n_trials, allow_none=False)
     if spec.sampler.n_startup_trials < 0:
         raise ConfigError(
             "sampler.n_startup_trials", f"expected 0 or more, found {spec.sampler.n_startup_trials}"
@@ -270,34 +242,29 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     except ConfigError as exc:
         raise ConfigError(exc.key, f"{exc.message} [in {spec.config} with set and overrides]") from None
     for key, param in space.items():
-        for value in _check_param(key, param):
+        for value in param_extremes(key, param):
             try:
                 trial_config(trial_data, {key: value}, None, spec.name)
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [with space.{key} = {value!r}]") from None
     ev, budget = config.callbacks.evaluation, config.budget.n_episodes
     if not ev.enabled:
-        raise ConfigError(
-            "callbacks.evaluation.enabled", "expected true (the objective is an evaluation), found false"
-        )
+        message = "expected true (the objective is an evaluation), found false"
+        raise ConfigError("callbacks.evaluation.enabled", message)
     if spec.objective.rule not in ev.rules:
-        raise ConfigError(
-            "objective.rule",
-            f"expected one of callbacks.evaluation.rules {ev.rules}, found {spec.objective.rule!r}",
-        )
+        message = f"expected one of callbacks.evaluation.rules {ev.rules}, found {spec.objective.rule!r}"
+        raise ConfigError("objective.rule", message)
     after = spec.objective.after_trials if spec.objective.after_trials is not None else budget
     if after is None or after < 1:
-        raise ConfigError(
-            "objective.after_trials",
-            f"expected a positive integer (budget.n_episodes is null), found {after}",
-        )
+        message = f"expected a positive integer (budget.n_episodes is null), found {after}"
+        raise ConfigError("objective.after_trials", message)
     points = set(ev.at_trials or ()) | ({budget} if ev.final and budget is not None else set())
     if (budget is not None and after > budget) or after not in points:
-        raise ConfigError(
-            "objective.after_trials",
+        message = (
             f"expected an evaluation point ({', '.join(map(str, sorted(points))) or 'none'}: "
-            f"callbacks.evaluation.at_trials up to budget.n_episodes {budget}), found {after}",
+            f"callbacks.evaluation.at_trials up to budget.n_episodes {budget}), found {after}"
         )
+        raise ConfigError("objective.after_trials", message)
     trial_data["after_trials"] = after
     return TunePlan(name=spec.name, spec=spec, space=space, trial_data=trial_data, source=source)
 
@@ -309,14 +276,12 @@ def load_tune(
     n_trials: int | None = None,
     name: str | None = None,
 ) -> TunePlan:
-    """Load and check a tune config file.
+    """Load and check a tune config file (or a shipped name such as ``tune_eq_ball``).
 
-    :param path_or_name: the file, or a shipped name (``tune_eq_ball``)
     :param overrides: ``--set`` overrides of every trial run
     :param seeds: replaces ``seeds``
     :param n_trials: replaces ``n_trials``
     :param name: replaces ``name``
-    :return: the plan
     :raises ConfigError: on any problem
     """
     path = find_config(path_or_name).resolve()
@@ -352,25 +317,20 @@ def distributions(space: dict[str, ParamSpace]) -> dict[str, Any]:
     for key, p in space.items():
         if p.type == "categorical":
             out[key] = dist.CategoricalDistribution(list(p.choices or []))
-        elif p.type == "int":
-            out[key] = dist.IntDistribution(int(p.low or 0), int(p.high or 0), log=p.log)
         else:
-            out[key] = dist.FloatDistribution(float(p.low or 0), float(p.high or 0), log=p.log)
+            cls, cast = (dist.IntDistribution, int) if p.type == "int" else (dist.FloatDistribution, float)
+            out[key] = cls(cast(p.low or 0), cast(p.high or 0), log=p.log)
     return out
-
-
-def make_sampler(spec: TuneConfig) -> Any:
-    """Optuna's TPE sampler of a tune config (``constant_liar`` for trials run side by side)."""
-    seed, startup = spec.sampler.seed, spec.sampler.n_startup_trials
-    return import_optuna().samplers.TPESampler(seed=seed, n_startup_trials=startup, constant_liar=True)
 
 
 def search(
     plan: TunePlan, tune_dir: Path, backend: str, address: str | None, max_concurrent: int | None, say: Any
 ) -> tuple[list[dict[str, Any]], bool]:
-    """Optuna's ask-and-tell, the trials run on a backend of :mod:`eqsb3.sweep`."""
+    """Optuna's ask-and-tell (TPE, ``constant_liar``), the trials run on a backend of :mod:`eqsb3.sweep`."""
     optuna = import_optuna()
-    study = optuna.create_study(direction="minimize", sampler=make_sampler(plan.spec))
+    seed, startup = plan.spec.sampler.seed, plan.spec.sampler.n_startup_trials
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=startup, constant_liar=True)
+    study = optuna.create_study(direction="minimize", sampler=sampler)
     dists, n_total = distributions(plan.space), plan.spec.n_trials
     asked: dict[str, Any] = {}
     rows: dict[str, dict[str, Any]] = {}
@@ -387,10 +347,6 @@ def search(
 
     def on_done(job: Job, outcome: Outcome) -> None:
         row = rows[job.key]
-        params = ", ".join(
-            f"{k.rsplit('.', 1)[-1]}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-            for k, v in row["params"].items()
-        )
         if outcome.status == "ok":
             row.update(status="completed", error=None, **outcome.value)
             study.tell(asked[job.key], outcome.value["objective"])
@@ -398,17 +354,16 @@ def search(
             row.update(status=outcome.status, objective=None, error=outcome.error, per_seed=[], run_dirs=[])
             study.tell(asked[job.key], state=optuna.trial.TrialState.FAIL)
         done = f"[{sum(r['status'] != 'pending' for r in rows.values())}/{n_total}] {job.key}"
-        if outcome.status in ("ok", "failed"):
-            say(
-                f"{done}: {row['objective']:.2f} ({params})"
-                if row["objective"] is not None
-                else f"{done} failed: {outcome.error}"
-            )
+        params = ", ".join(
+            f"{k.rsplit('.', 1)[-1]}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+            for k, v in row["params"].items()
+        )
+        if row["objective"] is not None:
+            say(f"{done}: {row['objective']:.2f} ({params})")
+        elif outcome.status == "failed":
+            say(f"{done} failed: {outcome.error}")
 
-    if backend == "ray":
-        interrupted = run_ray(jobs(), on_done, address, max_concurrent)
-    else:
-        interrupted = run_local(jobs(), on_done, min(max_concurrent or default_workers(), n_total))
+    interrupted = run_jobs(jobs(), on_done, backend, address, max_concurrent, n_total)
     return [rows[k] for k in sorted(rows)], interrupted
 
 
@@ -444,11 +399,10 @@ def run_tune(
     :param address: with ``ray``: the cluster to join (``None``: a new local instance)
     :param max_concurrent: trials running at once (default: the cores; on a cluster, no limit)
     :param quiet: print nothing but errors
-    :return: the trials and the best
     :raises ConfigError: when Ray / Optuna are missing, an option is invalid, or the tune folder
         already holds a finished search
     """
-    check_backend(backend, address, max_concurrent, choices=("ray", "local"))
+    check_backend(backend, address, max_concurrent, choices=BACKENDS)
     import_optuna()
     tune_dir = (Path(log_dir) / plan.name).resolve()
     if (tune_dir / "tune_summary.json").exists():
@@ -482,16 +436,16 @@ def run_tune(
         finished=datetime.now().isoformat(timespec="seconds"), wall_time_s=round(time.time() - started, 3)
     )
     info.update(best=best, best_config=str(best_path) if best_path is not None else None)
+    seed_columns = [f"seed_{s}" for s in data["seeds"]]
     table = [
-        {
-            **row,
-            **row["params"],
-            **{f"seed_{s}": v for s, v in zip(data["seeds"], row.get("per_seed") or [], strict=False)},
-        }
+        {**row, **row["params"], **dict(zip(seed_columns, row.get("per_seed") or [], strict=False))}
         for row in rows
     ]
-    fields = ["trial", "status", "objective", *plan.space, *(f"seed_{s}" for s in data["seeds"]), "error"]
-    write_csv(tune_dir / "tune_trials.csv", table, fields)
+    write_csv(
+        tune_dir / "tune_trials.csv",
+        table,
+        ["trial", "status", "objective", *plan.space, *seed_columns, "error"],
+    )
     write_json_atomic(tune_dir / "tune_summary.json", {**info, "trials": rows})
     n_failed = sum(1 for r in rows if r["status"] == "failed")
     say(
@@ -508,8 +462,8 @@ def run_tune(
 
 
 # ----------------------------------------------------------------------------- CLI
-def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser of ``python -m eqsb3.tune``."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m eqsb3.tune``."""
     parser = argparse.ArgumentParser(
         prog=PROG,
         usage="python -m eqsb3.tune --config FILE|NAME [--n-trials N] [--backend ray|local] [--address ADDR] "
@@ -521,17 +475,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--config", required=True, metavar="FILE|NAME", help="the tune config (a file or a name)"
     )
     parser.add_argument("--n-trials", type=int, metavar="N", help="number of trials (replaces n_trials)")
-    add_backend_options(parser, ("ray", "local"), "trials")
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m eqsb3.tune``."""
-    args = build_parser().parse_args(argv)
+    add_backend_options(parser, BACKENDS, "trials")
+    args = parser.parse_args(argv)
     try:
-        if args.n_trials is not None and args.n_trials < 1:
-            raise ConfigError("--n-trials", f"expected a positive integer, found {args.n_trials}")
-        check_backend(args.backend, args.address, args.max_concurrent, choices=("ray", "local"))
+        check_positive("--n-trials", args.n_trials)
+        check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(
             args.config, overrides=args.set, seeds=args.seed, n_trials=args.n_trials, name=args.name
         )

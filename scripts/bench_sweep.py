@@ -37,9 +37,10 @@ def make_plan(episodes: int, seeds: int) -> SweepPlan:
     points = sorted({max(1, episodes // 4), max(1, episodes // 2), episodes})
     overrides = {"budget.n_episodes": episodes, "callbacks.evaluation.at_trials": points}
     overrides |= {"callbacks.evaluation.n_episodes": 20, "callbacks.checkpoint.enabled": False}
-    data = {"name": "bench_sweep", "configs": ["ball_eq", "ball_qlearning"], "seeds": list(range(seeds))}
+    overrides |= {"callbacks.unification.log_figure": False}
+    configs, seeds_ = ["ball_eq", "ball_qlearning"], list(range(seeds))
     return sweep_from_dict(
-        data | {"set": overrides | {"callbacks.unification.log_figure": False}, "plot": False}
+        {"name": "bench_sweep", "configs": configs, "seeds": seeds_, "set": overrides, "plot": False}
     )
 
 
@@ -67,7 +68,7 @@ def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[st
     return {r["cell"]: r["greedy_mean_steps_to_goal"] for r in result.records}
 
 
-def _spin(n: int) -> float:
+def spin(n: int) -> float:
     """A CPU-bound pure-Python loop (the calibration's unit of work); returns its own time."""
     start, x = time.perf_counter(), 0
     for i in range(n):
@@ -77,12 +78,12 @@ def _spin(n: int) -> float:
 
 def machine_capacity(workers: int, n: int = 6_000_000) -> float:
     """How much faster ``workers`` copies of a CPU-bound loop finish side by side than in turn."""
-    alone = sum(_spin(n) for _ in range(workers))
+    alone = sum(spin(n) for _ in range(workers))
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        list(pool.map(_spin, [1000] * workers))  # start the workers first
+        list(pool.map(spin, [1000] * workers))  # start the workers first
         start = time.perf_counter()
-        list(pool.map(_spin, [n] * workers))
+        list(pool.map(spin, [n] * workers))
         return alone / (time.perf_counter() - start)
 
 

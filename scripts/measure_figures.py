@@ -1,11 +1,11 @@
 """Open figures and drawing time of a long unification run with hundreds of merges.
 
-Trains EQ on ``MountainCar-v0`` through the trainer (``eqsb3.train.run``) from a 15 x 15
-Gaussian grid (225 functions) with unification on every rewarded step (MountainCar pays -1
-on every step, so ``S`` advances every step and merges come by the hundred) and TensorBoard
-on, so that the basis-allocation figure is drawn. Reports the merges, the figures written,
-the most figures open at once (sampled after every drawing) and after the run, and the share
-of the run's wall time spent drawing them (``UnificationCallback.figure_seconds``).
+Trains EQ on ``MountainCar-v0`` through the trainer (``eqsb3.train.run``) from a 15 x 15 Gaussian
+grid (225 functions) with unification on every rewarded step (MountainCar pays -1 on every step,
+so ``S`` advances every step and merges come by the hundred) and TensorBoard on, so that the
+basis-allocation figure is drawn. Reports the merges, the figures written, the most figures open
+at once (sampled after every drawing) and after the run, and the share of the run's wall time
+spent drawing them (``UnificationCallback.figure_seconds``).
 
 Usage: ``python scripts/measure_figures.py [--steps 40000] [--output results/figures.md]``
 (``--every-merge`` lifts the time budget: a figure after every merge, the old cadence).
@@ -27,7 +27,7 @@ import matplotlib.pyplot as plt
 
 import eqsb3.basis_figure
 from eqsb3.config import check_config, load_config
-from eqsb3.report import emit
+from eqsb3.report import emit, md_table
 from eqsb3.train import run
 from eqsb3.unification import UnificationCallback
 
@@ -39,69 +39,57 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--every-merge", action="store_true", help="no time budget: draw after every merge")
     parser.add_argument("--output", type=Path, default=None, help="write a markdown report here")
     args = parser.parse_args(argv)
-
-    overrides = [
-        "env.id=MountainCar-v0",
-        "env.kwargs={}",
-        f"algo.policy_kwargs.grid=[{args.grid}, {args.grid}]",
-        "callbacks.unification.min_basis=1",
-        "callbacks.unification.count_on=reward",
-        "budget.n_episodes=null",
-        f"budget.n_timesteps={args.steps}",
-        "callbacks.evaluation.enabled=false",
-        "callbacks.checkpoint.enabled=false",
-        "logging.tensorboard=true",
-        "logging.progress_bar=false",
-    ]
+    overrides = (
+        f"env.id=MountainCar-v0 env.kwargs={{}} algo.policy_kwargs.grid=[{args.grid},{args.grid}] "
+        "callbacks.unification.min_basis=1 callbacks.unification.count_on=reward budget.n_episodes=null "
+        f"budget.n_timesteps={args.steps} callbacks.evaluation.enabled=false logging.tensorboard=true "
+        "callbacks.checkpoint.enabled=false logging.progress_bar=false"
+    ).split()
     config = check_config(load_config("ball_eq", overrides=overrides))
     config.name = "figures_mountaincar"
     if args.every_merge:
         UnificationCallback.figure_time_share = float("inf")
-
     open_after_draw: list[int] = []
-    draw = eqsb3.basis_figure.plot_basis_allocation
+    callbacks: list[UnificationCallback] = []
+    draw, on_end = eqsb3.basis_figure.plot_basis_allocation, UnificationCallback._on_training_end
 
     def counting_draw(*a: Any, **k: Any) -> Any:
         fig = draw(*a, **k)
         open_after_draw.append(len(plt.get_fignums()))
         return fig
 
-    eqsb3.basis_figure.plot_basis_allocation = counting_draw  # type: ignore[assignment]
-    callbacks: list[UnificationCallback] = []
-    on_end = UnificationCallback._on_training_end
-
     def keep(self: UnificationCallback) -> None:
         on_end(self)
         callbacks.append(self)
 
+    eqsb3.basis_figure.plot_basis_allocation = counting_draw  # type: ignore[assignment]
     UnificationCallback._on_training_end = keep  # type: ignore[method-assign]
-
     with tempfile.TemporaryDirectory() as log_dir:
         started = time.perf_counter()
         result = run(config, seed=0, log_dir=log_dir)
         wall = time.perf_counter() - started
     (uni,) = callbacks
-    share = uni.figure_seconds / wall
+    every = " --every-merge" if args.every_merge else ""
     lines = [
         f"# Allocation figures on MountainCar-v0 ({args.steps} steps, {args.grid}x{args.grid} grid"
         f"{', a figure after every merge' if args.every_merge else ''})",
         "",
-        f"Command: `python scripts/measure_figures.py --steps {args.steps} --grid {args.grid}"
-        f"{' --every-merge' if args.every_merge else ''}` (one run, seed 0, through `eqsb3.train.run`)",
+        f"Command: `python scripts/measure_figures.py --steps {args.steps} --grid {args.grid}{every}`"
+        " (one run, seed 0, through `eqsb3.train.run`)",
         "",
-        "| quantity | value |",
-        "| --- | ---: |",
-        f"| basis functions, start -> end | {args.grid**2} -> {result.n_basis} |",
-        f"| merges | {uni.n_merges} |",
-        f"| figures written to TensorBoard | {uni.n_figures} |",
-        f"| most figures open at once | {max(open_after_draw, default=0)} |",
-        f"| figures open after the run | {len(plt.get_fignums())} |",
-        f"| run wall time (s) | {wall:.1f} |",
-        f"| time drawing (s) | {uni.figure_seconds:.2f} |",
-        f"| share of the run spent drawing | {100 * share:.1f}% (target < 5%) |",
-        f"| mean time per figure (s) | {uni.figure_seconds / max(uni.n_figures, 1):.3f} |",
     ]
-    emit(lines, args.output)
+    body = [
+        ["basis functions, start -> end", f"{args.grid**2} -> {result.n_basis}"],
+        ["merges", f"{uni.n_merges}"],
+        ["figures written to TensorBoard", f"{uni.n_figures}"],
+        ["most figures open at once", f"{max(open_after_draw, default=0)}"],
+        ["figures open after the run", f"{len(plt.get_fignums())}"],
+        ["run wall time (s)", f"{wall:.1f}"],
+        ["time drawing (s)", f"{uni.figure_seconds:.2f}"],
+        ["share of the run spent drawing", f"{100 * uni.figure_seconds / wall:.1f}% (target < 5%)"],
+        ["mean time per figure (s)", f"{uni.figure_seconds / max(uni.n_figures, 1):.3f}"],
+    ]
+    emit(lines + md_table(["quantity", "value"], body, "lr")[:-1], args.output)
     return 0
 
 

@@ -1,17 +1,12 @@
 """Which reading of eq. 23 keeps the learned policy through a merge? A measurement.
 
-Trains EQ (4 x 4 Gaussians + unification, the paper's parameters) on the ball task once per
-seed and per weight rule (``paper``: ``W_n + W_m``; ``preserve``: ``W_n B_n(mu_new) +
-W_m B_m(mu_new)``). At every merge it compares the policy just before and just after, on a
-fixed 21 x 21 grid over the observation space:
-
-- ``greedy agreement``: fraction of grid points whose greedy action is unchanged;
-- ``Boltzmann TV``: mean total-variation distance between the eq. 27 action
-  distributions;
-- ``|dU| at mu_new``: ``max_a |U_after(x, a) - U_before(x, a)|`` at the grid point ``x``
-  nearest to the new centre.
-
-Writes a markdown table (``--output``) and prints it.
+Trains EQ (4 x 4 Gaussians + unification, the paper's parameters) on the ball task once per seed
+and weight rule (``paper``: ``W_n + W_m``; ``preserve``: ``W_n B_n(mu_new) + W_m B_m(mu_new)``).
+At every merge it compares the policy just before and after on a fixed 21 x 21 grid over the
+observation space: ``greedy agreement`` (the fraction of points whose greedy action is
+unchanged), ``Boltzmann TV`` (the mean total-variation distance between the eq. 27 action
+distributions) and ``|dU| at mu_new`` (``max_a |U_after(x, a) - U_before(x, a)|`` at the point
+nearest the new centre). Prints a markdown table (and writes it with ``--output``).
 
 Usage: ``python scripts/measure_weight_rules.py [--seeds 5] [--trials 200] [--output FILE]``
 """
@@ -28,10 +23,9 @@ import numpy as np
 from stable_baselines3.common.callbacks import CallbackList, StopTrainingOnMaxEpisodes
 from stable_baselines3.common.env_util import make_vec_env
 
-import eqsb3  # noqa: F401  (registers the envs)
 from eqsb3 import EQ, UnificationCallback
 from eqsb3 import basis as bf
-from eqsb3.report import emit
+from eqsb3.report import emit, md_table
 
 
 class MeasuringUnification(UnificationCallback):
@@ -52,8 +46,7 @@ class MeasuringUnification(UnificationCallback):
         p, q = bf.boltzmann(u_before, policy.temperature), bf.boltzmann(u_after, policy.temperature)
         tv = float(np.mean(0.5 * np.abs(p - q).sum(axis=1)))
         nearest = int(np.argmin(((self.probe - mu_new) ** 2).sum(axis=1)))
-        du = float(np.abs(u_after[nearest] - u_before[nearest]).max())
-        self.records.append((agreement, tv, du))
+        self.records.append((agreement, tv, float(np.abs(u_after[nearest] - u_before[nearest]).max())))
 
 
 def run(args: tuple[str, int, int]) -> tuple[str, int, list[tuple[float, float, float]]]:
@@ -61,8 +54,9 @@ def run(args: tuple[str, int, int]) -> tuple[str, int, list[tuple[float, float, 
     env = make_vec_env("eqsb3/BallChase-v0", n_envs=1, seed=seed)
     model = EQ("RBFPolicy", env, learning_rate=0.25, gamma=0.99, temperature=0.1, seed=seed)
     xs = np.linspace(-1, 1, 21)
-    probe = np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2)
-    cb = MeasuringUnification(probe, weight_rule=rule)
+    cb = MeasuringUnification(
+        np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2), weight_rule=rule
+    )
     model.learn(10**8, callback=CallbackList([cb, StopTrainingOnMaxEpisodes(trials)]))
     return rule, seed, cb.records
 
@@ -74,26 +68,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--output", type=Path, default=None)
     args = parser.parse_args(argv)
-    jobs = [(rule, seed, args.trials) for rule in bf.WEIGHT_RULES for seed in range(args.seeds)]
     with Pool(args.workers) as pool:
-        results = pool.map(run, jobs)
+        results = pool.map(
+            run, [(rule, seed, args.trials) for rule in bf.WEIGHT_RULES for seed in range(args.seeds)]
+        )
+    body = []
+    for rule in bf.WEIGHT_RULES:
+        rec = [r for rr, _, records in results if rr == rule for r in records]
+        agree, tv, du = zip(*rec, strict=True) if rec else ((), (), ())
+        stats = [
+            f"{statistics.mean(agree):.3f}",
+            f"{statistics.mean(tv):.3f}",
+            f"{statistics.median(du):.3f}",
+        ]
+        body.append([rule, str(len(rec)), *(stats if rec else ["", "", ""])])
     lines = [
         f"# Eq. 23 readings: policy change per merge (ball task, {args.seeds} seeds x {args.trials} trials)",
         "",
-        "| weight rule | merges | greedy agreement | Boltzmann TV | max dU at mu_new (median) |",
-        "| --- | ---: | ---: | ---: | ---: |",
     ]
-    for rule in bf.WEIGHT_RULES:
-        rec = [r for rr, _, records in results if rr == rule for r in records]
-        if not rec:
-            lines.append(f"| {rule} | 0 | | | |")
-            continue
-        agree, tv, du = zip(*rec, strict=True)
-        lines.append(
-            f"| {rule} | {len(rec)} | {statistics.mean(agree):.3f} | {statistics.mean(tv):.3f} "
-            f"| {statistics.median(du):.3f} |"
-        )
-    emit(lines, args.output)
+    header = ["weight rule", "merges", "greedy agreement", "Boltzmann TV", "max dU at mu_new (median)"]
+    emit(lines + md_table(header, body, "lrrrr")[:-1], args.output)
     return 0
 
 

@@ -7,16 +7,10 @@
     python scripts/reproduce_paper.py --report-only   # tables and figures again from the sweep folders
     python scripts/reproduce_paper.py --backend ray --address auto --log-dir /shared/runs
 
-It runs exactly::
-
-    python -m eqsb3.sweep --config paper_ball --log-dir results/paper/runs
-    python -m eqsb3.sweep --config paper_goalie --log-dir results/paper/runs
-    python -m eqsb3.report --paper results/paper/runs/paper_ball results/paper/runs/paper_goalie \\
-        --out results/paper
-
-after checking that the checkout is clean: a results page is made at a commit, so uncommitted
-changes are refused unless ``--force`` (and the manifest then says ``"dirty": true``). Running
-it again resumes: completed cells with the same resolved config are not trained twice.
+It runs ``python -m eqsb3.sweep --config paper_ball`` and ``--config paper_goalie`` (``--log-dir
+results/paper/runs``), then ``python -m eqsb3.report --paper`` on both sweep folders (``--out
+results/paper``), after checking that the checkout is clean: uncommitted changes are refused
+unless ``--force`` (the manifest then says ``"dirty": true``). Running it again resumes.
 """
 
 from __future__ import annotations
@@ -37,37 +31,23 @@ SWEEPS = ("paper_ball", "paper_goalie")
 QUICK = ("callbacks.evaluation.n_episodes=50",)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The command line.
-
-    :return: the parser
-    """
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run both sweeps and the report: 0 every cell completed, 1 some failed, 2 refused or config error."""
     parser = argparse.ArgumentParser(
         prog="python scripts/reproduce_paper.py", description=__doc__.split("\n")[0]
     )
-    parser.add_argument("--quick", action="store_true", help="seeds 0 and 1, 50 placements (a smoke test)")
-    parser.add_argument(
-        "--out", type=Path, help="results folder (default results/paper, --quick results/paper_quick)"
-    )
-    parser.add_argument("--log-dir", type=Path, help="where the sweep folders go (default: <out>/runs)")
-    parser.add_argument("--backend", default="local", choices=("local", "ray"), help="eqsb3.sweep's backend")
-    parser.add_argument("--address", help="with --backend ray: the cluster to join")
-    parser.add_argument("--max-concurrent", type=int, metavar="N", help="runs at once (default: the cores)")
-    parser.add_argument("--seed", type=int, nargs="+", metavar="N", help="seeds (replaces the sweeps' 0..9)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override every cell")
-    parser.add_argument("--report-only", action="store_true", help="no training: the report from the sweeps")
-    parser.add_argument("--force", action="store_true", help="run on a checkout with uncommitted changes")
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run both sweeps and the report.
-
-    :param argv: command-line arguments
-    :return: 0 when every cell completed, 1 when some failed, 2 on a refused checkout or a
-        config error, 130 after Ctrl-C
-    """
-    args = build_parser().parse_args(argv)
+    add = parser.add_argument
+    add("--quick", action="store_true", help="seeds 0 and 1, 50 placements (a smoke test)")
+    add("--out", type=Path, help="results folder (default results/paper, --quick results/paper_quick)")
+    add("--log-dir", type=Path, help="where the sweep folders go (default: <out>/runs)")
+    add("--backend", default="local", choices=("local", "ray"), help="eqsb3.sweep's backend")
+    add("--address", help="with --backend ray: the cluster to join")
+    add("--max-concurrent", type=int, metavar="N", help="runs at once (default: the cores)")
+    add("--seed", type=int, nargs="+", metavar="N", help="seeds (replaces the sweeps' 0..9)")
+    add("--set", action="append", default=[], metavar="KEY=VALUE", help="override every cell")
+    add("--report-only", action="store_true", help="no training: the report from the sweeps")
+    add("--force", action="store_true", help="run on a checkout with uncommitted changes")
+    args = parser.parse_args(argv)
     started = time.time()
     commit, dirty = git_state(REPO)
     if dirty and not args.force:
@@ -77,10 +57,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = args.out or REPO / ("results/paper_quick" if args.quick else "results/paper")
     log_dir = args.log_dir or out / "runs"
     overrides = [*(QUICK if args.quick else ()), *args.set]
-    seeds = args.seed or ([0, 1] if args.quick else None)
     status = 0
     try:
-        plans = [load_sweep(name, overrides=overrides, seeds=seeds) for name in SWEEPS]
+        plans = [
+            load_sweep(name, overrides, args.seed or ([0, 1] if args.quick else None)) for name in SWEEPS
+        ]
         for plan in [] if args.report_only else plans:
             result = run_sweep(plan, log_dir, args.backend, args.address, args.max_concurrent)
             if result.interrupted:

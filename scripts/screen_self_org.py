@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import io
-import subprocess
 from contextlib import redirect_stdout
 from pathlib import Path
 
@@ -20,43 +19,33 @@ import numpy as np
 
 from eqsb3 import EQ
 from eqsb3.config import check_config, load_config
+from eqsb3.report import git_state
 from eqsb3.train import run
 
-PAPER_SIMILARITY = ["callbacks.unification.a=1", "callbacks.unification.gap_temperature=null"]
-PAPER_COUNTER = ["callbacks.unification.count_on=reward"]
-NO_GROWTH = ["callbacks.growth.enabled=false"]
+PAPER = ["callbacks.unification.a=1", "callbacks.unification.gap_temperature=null"]  # the paper's similarity
+COUNTER = ["callbacks.unification.count_on=reward"]  # the paper's counter
+OFF, NO_GROWTH = ["callbacks.unification.enabled=false"], ["callbacks.growth.enabled=false"]
+A, GAP = "callbacks.unification.a=", "callbacks.unification.gap_temperature="
 # (config, label, overrides of the shipped config)
 VARIANTS = [
-    ("ball_eq", "no unification (16 fixed Gaussians)", ["callbacks.unification.enabled=false", *NO_GROWTH]),
-    (
-        "ball_eq",
-        "no unification, T = 0.1",
-        ["callbacks.unification.enabled=false", *NO_GROWTH, "algo.kwargs.temperature=0.1"],
-    ),
-    ("ball_eq", "paper similarity and counter", [*PAPER_SIMILARITY, *PAPER_COUNTER, *NO_GROWTH]),
-    ("ball_eq", "paper similarity, per-episode counter", [*PAPER_SIMILARITY, *NO_GROWTH]),
-    (
-        "ball_eq",
-        "a = 1, gap temperature 0.1",
-        ["callbacks.unification.a=1", *NO_GROWTH, "callbacks.unification.gap_temperature=0.1"],
-    ),
-    (
-        "ball_eq",
-        "a = 20, gap temperature 0.1",
-        ["callbacks.unification.a=20", *NO_GROWTH, "callbacks.unification.gap_temperature=0.1"],
-    ),
-    ("ball_eq", "a = 50, gap temperature 0.3", ["callbacks.unification.gap_temperature=0.3", *NO_GROWTH]),
+    ("ball_eq", "no unification (16 fixed Gaussians)", [*OFF, *NO_GROWTH]),
+    ("ball_eq", "no unification, T = 0.1", [*OFF, *NO_GROWTH, "algo.kwargs.temperature=0.1"]),
+    ("ball_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
+    ("ball_eq", "paper similarity, per-episode counter", [*PAPER, *NO_GROWTH]),
+    ("ball_eq", "a = 1, gap temperature 0.1", [f"{A}1", *NO_GROWTH, f"{GAP}0.1"]),
+    ("ball_eq", "a = 20, gap temperature 0.1", [f"{A}20", *NO_GROWTH, f"{GAP}0.1"]),
+    ("ball_eq", "a = 50, gap temperature 0.3", [f"{GAP}0.3", *NO_GROWTH]),
     ("ball_eq", "a = 50, gap temperature 0.5 (shipped), no growth", NO_GROWTH),
-    ("ball_eq", "a = 80, gap temperature 0.5", ["callbacks.unification.a=80", *NO_GROWTH]),
+    ("ball_eq", "a = 80, gap temperature 0.5", [f"{A}80", *NO_GROWTH]),
     (
         "ball_eq",
         "shipped, growth also on TD error (coverage 1, 3 x RMS)",
         ["callbacks.growth.coverage=1.0", "callbacks.growth.error_factor=3", "callbacks.growth.max_basis=16"],
     ),
     ("ball_eq", "shipped", []),
-    ("goalie_eq", "paper similarity and counter", [*PAPER_SIMILARITY, *PAPER_COUNTER, *NO_GROWTH]),
-    ("goalie_eq", "paper similarity, per-episode counter", [*PAPER_SIMILARITY, *NO_GROWTH]),
-    ("goalie_eq", "shipped, paper counter (reward)", PAPER_COUNTER),
+    ("goalie_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
+    ("goalie_eq", "paper similarity, per-episode counter", [*PAPER, *NO_GROWTH]),
+    ("goalie_eq", "shipped, paper counter (reward)", COUNTER),
     ("goalie_eq", "shipped", []),
 ]
 QUIET = ["logging.progress_bar=false", "callbacks.checkpoint.enabled=false", "logging.tensorboard=false"]
@@ -69,39 +58,42 @@ def main() -> None:
     parser.add_argument("--log-dir", type=Path, default=Path("runs/screen_self_org"))
     args = parser.parse_args()
     lines = [
-        "| config | variant | greedy (per seed) | Boltzmann (per seed) | final basis | goalie: by angle |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| config | variant | greedy (per seed) | Boltzmann (per seed) | final basis | goalie: by angle |"
     ]
+    lines.append("| --- | --- | --- | --- | --- | --- |")
     for name, label, sets in VARIANTS:
-        greedy, boltz, n_basis, patterns = [], [], [], []
+        goalie, values, n_basis, patterns = (
+            name.startswith("goalie"),
+            {"greedy": [], "stochastic": []},
+            [],
+            [],
+        )
         for seed in args.seeds:
             config = load_config(name, overrides=[*QUIET, *sets], seeds=[seed])
             config.callbacks.evaluation.at_trials = [config.budget.n_episodes]
             with redirect_stdout(io.StringIO()):
                 result = run(check_config(config), seed, args.log_dir)
-            key = "success_rate" if name.startswith("goalie") else "mean_steps_to_goal"
-            greedy.append(getattr(result.evaluations["greedy"], key))
-            boltz.append(getattr(result.evaluations["stochastic"], key))
+            for rule, v in values.items():
+                v.append(
+                    getattr(result.evaluations[rule], "success_rate" if goalie else "mean_steps_to_goal")
+                )
             n_basis.append(result.n_basis)
-            if name.startswith("goalie"):
+            if goalie:
                 p = EQ.load(result.run_dir / "model.zip").policy
                 actions = p.q_values(p.mu_np).argmax(axis=1)[np.argsort(p.mu_np[:, 0])]
                 patterns.append("".join("LlsrR"[a] for a in actions))
-        unit = "save rate" if name.startswith("goalie") else "steps"
-
-        def cell(v: list[float], unit: str = unit) -> str:
-            return f"{np.mean(v):.2f} {unit} ({', '.join(f'{x:.2f}' for x in v)})"
-
-        lines.append(
-            f"| {name} | {label} | {cell(greedy)} | {cell(boltz)} | {n_basis} | {' '.join(patterns)} |"
+        unit = "save rate" if goalie else "steps"
+        greedy, boltz = (
+            f"{np.mean(v):.2f} {unit} ({', '.join(f'{x:.2f}' for x in v)})" for v in values.values()
         )
+        lines.append(f"| {name} | {label} | {greedy} | {boltz} | {n_basis} | {' '.join(patterns)} |")
         print(lines[-1], flush=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout
     head = "# Self-organization screen\n\n```\n"
-    head += f"python scripts/screen_self_org.py --output {args.output}\n```\n\n"
-    head += f"Commit {commit.strip()}; seeds {args.seeds}; 100 placements after the last trial (ball: 400, "
-    head += "goalie: 300); goalie letters by angle: L left fast, l left slow, s stop, r right slow, "
-    head += "R right fast.\n"
+    head += f"python scripts/screen_self_org.py --output {args.output}\n```\n\nCommit {git_state()[0]}; "
+    head += (
+        f"seeds {args.seeds}; 100 placements after the last trial (ball: 400, goalie: 300); goalie letters "
+    )
+    head += "by angle: L left fast, l left slow, s stop, r right slow, R right fast.\n"
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(head + "\n" + "\n".join(lines) + "\n")
 

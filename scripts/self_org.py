@@ -13,21 +13,19 @@ which says this command. MountainCar: 3 seeds, 20k steps, greedy mean of 100 epi
 from __future__ import annotations
 
 import argparse
-import csv
 import io
 import itertools
-import subprocess
 from contextlib import redirect_stdout
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from eqsb3 import EQ
 from eqsb3.basis_figure import plot_basis_allocation
 from eqsb3.config import check_config, load_config
 from eqsb3.evaluation import FunctionPolicy, evaluate, make_eval_env
-from eqsb3.report import mean_ci
+from eqsb3.io import write_csv
+from eqsb3.report import git_state, mean_ci, pyplot, read_csv
 from eqsb3.train import run
 from eqsb3_envs import scripted
 
@@ -54,14 +52,12 @@ def goalie_pattern(model: EQ) -> tuple[list[int], bool]:
     p = model.policy
     actions = p.q_values(p.mu_np).argmax(axis=1)[np.argsort(p.mu_np[:, 0])].tolist()
     d = [LEFT_TO_RIGHT[a] for a in actions]
-    ok = 3 <= len(d) <= 5 and d[0] < 0 < d[-1] and all(x <= y for x, y in itertools.pairwise(d))
-    return actions, ok
+    return actions, 3 <= len(d) <= 5 and d[0] < 0 < d[-1] and all(x <= y for x, y in itertools.pairwise(d))
 
 
-def basis_at(run_dir: Path, trials: tuple[int, ...]) -> dict[int, float]:
-    """``eq/n_basis`` after the given trials, from the run's progress.csv."""
-    with open(run_dir / "progress.csv") as f:
-        rows = [r for r in csv.DictReader(f) if r.get("eq/n_basis") and r.get("time/episodes")]
+def basis_after(run_dir: Path, trials: tuple[int, ...]) -> dict[int, float]:
+    """``eq/n_basis`` after the given trials (the first record at or after each), from progress.csv."""
+    rows = [r for r in read_csv(run_dir / "progress.csv") if r.get("eq/n_basis") and r.get("time/episodes")]
     return {n: float(next(r["eq/n_basis"] for r in rows if float(r["time/episodes"]) >= n)) for n in trials}
 
 
@@ -86,22 +82,19 @@ def main() -> None:
                 result = run(check_config(config), seed, args.output / "runs")
             row = {"task": task, "entry": label, "config": name, "seed": seed, "n_basis": result.n_basis}
             for rule, r in result.evaluations.items():
-                row[f"{rule}_steps"] = r.mean_steps_to_goal
-                row[f"{rule}_success"] = r.success_rate
+                row |= {f"{rule}_steps": r.mean_steps_to_goal, f"{rule}_success": r.success_rate}
                 row[f"{rule}_reward"] = r.mean_reward
-            model = EQ.load(result.run_dir / "model.zip")
             if task == "mountaincar":
-                with open(result.run_dir / "evaluations.csv") as f:
-                    rewards = [float(r["mean_reward"]) for r in csv.DictReader(f)]
+                rewards = [float(r["mean_reward"]) for r in read_csv(result.run_dir / "evaluations.csv")]
                 row["best_greedy_reward"] = max(rewards)
             if name == "ball_eq_paper":
                 row.update(
-                    {f"basis_after_{n}": v for n, v in basis_at(result.run_dir, (50, 100, 200)).items()}
+                    {f"basis_after_{n}": v for n, v in basis_after(result.run_dir, (50, 100, 200)).items()}
                 )
             if task == "goalie" and name == "goalie_eq":
-                actions, ok = goalie_pattern(model)
+                models[seed] = EQ.load(result.run_dir / "model.zip")
+                actions, ok = goalie_pattern(models[seed])
                 row["greedy_by_angle"], row["left_to_right_4pm1"] = " ".join(map(str, actions)), ok
-                models[seed] = model
             rows.append(row)
             print(row, flush=True)
     for task, fn, env_id in (
@@ -113,10 +106,7 @@ def main() -> None:
         rows.append({"task": task, "entry": f"scripted ({task})", "greedy_steps": r.mean_steps_to_goal,
                      "greedy_success": r.success_rate, "greedy_reward": r.mean_reward})  # fmt: skip
     keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(args.output / "runs.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, keys)
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(args.output / "runs.csv", rows, keys)
     numeric = [k for k in keys if k not in ("task", "entry", "config", "seed", "greedy_by_angle")]
     table = ["| entry | seeds | " + " | ".join(numeric) + " |", "|" + " --- |" * (len(numeric) + 2)]
     for entry in dict.fromkeys(r["entry"] for r in rows):
@@ -124,25 +114,21 @@ def main() -> None:
         cells = []
         for k in numeric:
             mean, half, _ = mean_ci([float(r[k]) for r in group if r.get(k) is not None])
-            cells.append(
-                ""
-                if mean != mean
-                else f"{mean:.3f}" + (f" [{mean - half:.3f}, {mean + half:.3f}]" * (half == half))
-            )
+            ci = f" [{mean - half:.3f}, {mean + half:.3f}]" * (half == half)
+            cells.append("" if mean != mean else f"{mean:.3f}{ci}")
         table.append(f"| {entry} | {len(group)} | " + " | ".join(cells) + " |")
     if models:
-        fig, axes = plt.subplots(len(models), 1, figsize=(8, 1.9 * len(models)))
+        fig, axes = pyplot().subplots(len(models), 1, figsize=(8, 1.9 * len(models)))
         for ax, (seed, model) in zip(np.atleast_1d(axes), sorted(models.items()), strict=True):
             title = f"goalie_eq seed {seed}: {model.policy.n_basis} functions"
             plot_basis_allocation(model.policy, ax=ax, title=title, action_names=GOALIE_ACTIONS)
         fig.savefig(args.output / "goalie_allocations.png", dpi=90)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout
     head = "# Self-organization: the shipped EQ configs\n\n```\n"
-    head += f"python scripts/self_org.py --output {args.output}"
+    head += f"python scripts/self_org.py --output {args.output}\n```\n\nCommit {git_state()[0]}; "
     head += (
-        f"\n```\n\nCommit {commit.strip()}; seeds {args.seeds}; {args.placements} placements per evaluation"
+        f"seeds {args.seeds}; {args.placements} placements per evaluation (seed 12345, as results/paper/); "
     )
-    head += " (seed 12345, as results/paper/); mean [95% t-interval] over seeds; rows per run: runs.csv.\n"
+    head += "mean [95% t-interval] over seeds; rows per run: runs.csv.\n"
     (args.output / "README.md").write_text("\n".join([head, *table]) + "\n")
 
 
