@@ -440,17 +440,12 @@ def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, 
     recovered exactly from ``mean_steps_to_goal = s * saved_length + (1 - s) * limit``.
     """
     s, steps = float(row["success_rate"]), float(row["mean_steps_to_goal"])
-    if task.name != "goalie":
-        return {"steps": steps, "success_rate": s}
-    saved = (steps - (1.0 - s) * limit) / s if s > 0 else math.nan
-    between = float(row["mean_reward"]) / float(row["mean_episode_length"])
-    return {
-        "steps": steps,
-        "success_rate": s,
-        "save_rate": s,
-        "between_fraction": between,
-        "saved_length": saved,
-    }
+    out = {"steps": steps, "success_rate": s}
+    if task.name == "goalie":
+        out["save_rate"] = s
+        out["between_fraction"] = float(row["mean_reward"]) / float(row["mean_episode_length"])
+        out["saved_length"] = (steps - (1.0 - s) * limit) / s if s > 0 else math.nan
+    return out
 
 
 def metric_range(metric: str, limit: float) -> tuple[float, float]:
@@ -469,12 +464,8 @@ def fmt_ci(row: dict[str, Any] | None, metric: str, limit: float, scale: float =
 
 def read_basis(run_dir: Path) -> dict[int, int]:
     """``eq/n_basis`` after each trial, from ``progress.csv`` (a row per episode with ``log_interval: 1``)."""
-    rows = read_csv(run_dir / "progress.csv")
-    return {
-        int(float(r["time/episodes"])): int(float(r["eq/n_basis"]))
-        for r in rows
-        if r.get("time/episodes") and r.get("eq/n_basis")
-    }
+    rows = [r for r in read_csv(run_dir / "progress.csv") if r.get("time/episodes") and r.get("eq/n_basis")]
+    return {int(float(r["time/episodes"])): int(float(r["eq/n_basis"])) for r in rows}
 
 
 def basis_at(per_trial: dict[int, int], trials: int, initial: int | None) -> float:
@@ -557,77 +548,60 @@ class PaperTables:
             PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml")))
             for k, v in by_group(runs).items()
         ]
-        first = groups[0].config
-        if first.env.id not in PAPER_TASKS:
-            raise ValueError(
-                f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {first.env.id!r}"
-            )
-        task = PAPER_TASKS[first.env.id]
+        env_id = groups[0].config.env.id
+        if env_id not in PAPER_TASKS:
+            raise ValueError(f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {env_id!r}")
+        task = PAPER_TASKS[env_id]
         for g in groups:
             g.basis = [read_basis(run.run_dir) for run in g.runs]
             if g.config.algo.name == "eq":
                 algo = resolve_algorithm(g.config.algo.name)
                 g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
-        env = gym.make(first.env.id, **first.env.kwargs)
+        kwargs, ev = groups[0].config.env.kwargs, groups[0].config.callbacks.evaluation
+        env = gym.make(env_id, **kwargs)
         limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
         env.close()
-        ev = first.callbacks.evaluation
-        scripted_rows = evaluate_conditions(
-            FunctionPolicy(task.scripted),
-            first.env.id,
-            first.env.kwargs,
-            ev.conditions,
-            ev.n_episodes,
-            ["greedy"],
-            ev.seed,
-            ev.n_envs,
+        policy, conditions = FunctionPolicy(task.scripted), ev.conditions
+        rows = evaluate_conditions(
+            policy, env_id, kwargs, conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs
         )
         tables = cls(
-            task,
-            groups,
-            limit,
-            {r["condition"]: task_metrics(task, r, limit) for r in scripted_rows},
-            failures,
+            task, groups, limit, {r["condition"]: task_metrics(task, r, limit) for r in rows}, failures
         )
         tables.compute()
         return tables
 
     def compute(self) -> None:
         """The curves, basis counts, allocations and robustness rows (the CSVs)."""
-        task, groups, keys = self.task, self.groups, [g.key for g in self.groups]
+        task, keys, limit = self.task, [g.key for g in self.groups], self.limit
         curves: dict[tuple[str, str, int], list[dict[str, float]]] = {}
         robust: dict[tuple[str, str, str], list[dict[str, float]]] = {}
-        for g in groups:
+        for g in self.groups:
             for run, basis in zip(g.runs, g.basis, strict=True):
                 for r in run.evaluations():
-                    m = task_metrics(task, r, self.limit) | {
-                        "n_basis": basis_at(basis, r["trials"], g.initial)
-                    }
+                    m = task_metrics(task, r, limit) | {"n_basis": basis_at(basis, r["trials"], g.initial)}
                     curves.setdefault((g.key, r["rule"], r["trials"]), []).append(m)
                 found = {
-                    (r["condition"], r["rule"]): task_metrics(task, r, self.limit)
+                    (r["condition"], r["rule"]): task_metrics(task, r, limit)
                     for r in read_csv(run.run_dir / "robustness.csv")
                 }
                 for (condition, rule), m in found.items():  # with the paired change from the nominal env
                     base = found.get(("nominal", rule), m)
-                    robust.setdefault((g.key, condition, rule), []).append(
-                        m | {f"delta_{k}": m[k] - base[k] for k in m}
-                    )
-            if g.initial is not None:
-                for trials in range(max(max(b, default=0) for b in g.basis) + 1):
-                    values = [basis_at(b, trials, g.initial) for b in g.basis]
-                    row = {
-                        "group": g.key,
-                        "trials": trials,
-                        "n_seeds": len(values),
-                        **stats_row("n_basis", values),
-                    }
-                    self.basis.append(
-                        row | {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
-                    )
+                    delta = {f"delta_{k}": m[k] - base[k] for k in m}
+                    robust.setdefault((g.key, condition, rule), []).append(m | delta)
+            for trials in range(max(max(b, default=0) for b in g.basis) + 1) if g.initial is not None else ():
+                values = [basis_at(b, trials, g.initial) for b in g.basis]
+                row = {
+                    "group": g.key,
+                    "trials": trials,
+                    "n_seeds": len(values),
+                    **stats_row("n_basis", values),
+                }
+                row |= {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
+                self.basis.append(row)
             for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
-                greedy = policy.q_values(policy.mu_np).argmax(axis=1)
-                for rank, m in enumerate(np.lexsort(policy.mu_np.T[::-1])):
+                greedy, mu = policy.q_values(policy.mu_np).argmax(axis=1), policy.mu_np
+                for rank, m in enumerate(np.lexsort(mu.T[::-1])):
                     row = {
                         "group": g.key,
                         "seed": run.status.get("seed"),
@@ -635,7 +609,7 @@ class PaperTables:
                         "rank": rank,
                     }
                     row["greedy_action"] = task.action_names[int(greedy[m])]
-                    for i, value in enumerate(policy.mu_np[m]):
+                    for i, value in enumerate(mu[m]):
                         row |= {
                             f"center_{i}": float(value),
                             f"sigma_{i}": float(np.sqrt(policy.cov_np[m][i, i])),
@@ -643,9 +617,9 @@ class PaperTables:
                     self.allocation.append(row)
         ordered = sorted(curves.items(), key=lambda item: (keys.index(item[0][0]), *item[0][1:]))
         self.curves = [stats_of(v, group=g, rule=r, trials=t) for (g, r, t), v in ordered]
-        self.robustness = [
-            stats_of(v, task=task.name, group=g, condition=c, rule=r, time_limit=self.limit)
-            for (g, c, r), v in robust.items()  # the groups in order, each as its robustness.csv
+        self.robustness = [  # the groups in order, each as its robustness.csv
+            stats_of(v, task=task.name, group=g, condition=c, rule=r, time_limit=limit)
+            for (g, c, r), v in robust.items()
         ]
 
     def representative(self, g: PaperGroup) -> int:
@@ -659,21 +633,15 @@ class PaperTables:
         return pool[int(np.argmin(np.abs(np.array(values) - np.median(values))))]
 
     def series(
-        self, rows: list[dict[str, Any]], g: PaperGroup, metric: str, scale: float = 1.0, **where: Any
+        self, rows: list[dict[str, Any]], g: PaperGroup, metric: str, scale: float, **where: Any
     ) -> Series:
         """A group's curve of a metric against trials, from rows of :func:`stats_row` columns."""
         sel = [r for r in rows if r["group"] == g.key and all(r[k] == v for k, v in where.items())]
         x, mean, high = (
             np.array([r[k] for r in sel], float) for k in ("trials", metric, f"{metric}_ci_high")
         )
-        return Series(
-            g.label,
-            x,
-            mean * scale,
-            (high - mean) * scale,
-            COLORS.get(g.key),
-            None if "rule" not in where else "o",
-        )
+        marker = "o" if where else None
+        return Series(g.label, x, mean * scale, (high - mean) * scale, COLORS.get(g.key), marker)
 
     def figures(self, out: Path) -> list[Path]:
         """``<task>_curves.png``, ``<task>_basis.png``, ``<task>_allocation.png``."""
@@ -685,37 +653,34 @@ class PaperTables:
             ylim = (0.0, metric_range(metric, limit)[1] * scale)
             for rule in RULES:
                 series = [self.series(self.curves, g, metric, scale, rule=rule) for g in self.groups]
-                panels.append(
-                    Panel(RULE_TITLES[rule], "trials (training episodes)", ylabel, series, refs, ylim)
-                )
+                xlabel = "trials (training episodes)"
+                panels.append(Panel(RULE_TITLES[rule], xlabel, ylabel, series, refs, ylim))
         n = max((r["n_seeds"] for r in self.curves), default=0)
         title = f"{task.title}: mean over {n} seeds, 95% t-bands (clipped to the metric's range)"
         written = [plot_panels(panels, out / f"{task.name}_curves.png", title, 2)]
-        series = [self.series(self.basis, g, "n_basis") for g in self.groups if g.initial is not None]
+        series = [self.series(self.basis, g, "n_basis", 1.0) for g in self.groups if g.initial is not None]
         if task.paper_basis:
             x, y = (np.array(v, float) for v in zip(*sorted(task.paper_basis.items()), strict=True))
             series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
         refs = [(4.0, "paper, section 4.2: 4 functions at the end", "--")] if task.name == "goalie" else []
-        top = max((g.initial or 0) for g in self.groups) * 1.05
+        ylim = (0, max((g.initial or 0) for g in self.groups) * 1.05)
         panel = Panel(
-            "basis functions (training acts by the Boltzmann rule)", "trials", "count", series, refs, (0, top)
+            "basis functions (training acts by the Boltzmann rule)", "trials", "count", series, refs, ylim
         )
-        written.append(
-            plot_panels([panel], out / f"{task.name}_basis.png", f"{task.title}: mean, 95% CI over seeds")
-        )
+        title = f"{task.title}: mean, 95% CI over seeds"
+        written.append(plot_panels([panel], out / f"{task.name}_basis.png", title))
         drawn = [g for g in self.groups if g.policies and g.config.callbacks.unification.enabled]
-        return written + (
-            [self.allocation_figure(drawn, out / f"{task.name}_allocation.png")] if drawn else []
-        )
+        if drawn:
+            written.append(self.allocation_figure(drawn, out / f"{task.name}_allocation.png"))
+        return written
 
     def allocation_figure(self, groups: list[PaperGroup], path: Path) -> Path:
         """The final allocation of a representative seed per EQ group (:mod:`eqsb3.basis_figure`)."""
         from eqsb3.basis_figure import plot_basis_allocation
 
         task, one_d = self.task, self.task.name == "goalie"
-        fig, axes = pyplot().subplots(
-            1, len(groups), figsize=(7.0 * len(groups), 4.6 if one_d else 5.6), squeeze=False
-        )
+        size = (7.0 * len(groups), 4.6 if one_d else 5.6)
+        fig, axes = pyplot().subplots(1, len(groups), figsize=size, squeeze=False)
         for ax, g in zip(axes[0], groups, strict=True):
             i = self.representative(g)
             title = f"{g.label}, seed {g.runs[i].status.get('seed')}: {g.policies[i].n_basis} functions"
@@ -768,34 +733,26 @@ class PaperTables:
                 text += (
                     f"; the paper's four ({', '.join(PAPER_GOALIE_PATTERN)}) in {found} of {len(seeds)} seeds"
                 )
-            common = sorted(set(patterns), key=lambda p: -patterns.count(p))[:3]
-            lines.append(
-                f"{text}; greedy actions by centre: "
-                + "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
-            )
+            common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[
+                :3
+            ]  # ties: first seen first
+            common_text = "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
+            lines.append(f"{text}; greedy actions by centre: {common_text}")
         groups, (metric, label, scale) = self.groups, task.metrics[0]
         conditions = list(dict.fromkeys(r["condition"] for r in self.robustness))
         for rule in RULES if conditions else ():
             body = []
             for c in conditions:
-                deltas = [pick(self.robustness, group=g.key, condition=c, rule=rule) for g in groups]
-                row = cells(self.robustness, metric, scale, condition=c, rule=rule)
-                row = [
-                    text
-                    + (
-                        ""
-                        if d is None or c == "nominal"
-                        else f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})"
-                    )
-                    for text, d in zip(row, deltas, strict=True)
-                ]
-                body.append([c, fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale), *row])
-            lines += [
-                "",
-                f"**Robustness: {label} of the final models, {RULE_TITLES[rule]}** (Δ: paired change)",
-                "",
-            ]
-            lines += md_table(["condition", "scripted", *names], body)
+                row = [fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale)]
+                for g, text in zip(
+                    groups, cells(self.robustness, metric, scale, condition=c, rule=rule), strict=True
+                ):
+                    d = pick(self.robustness, group=g.key, condition=c, rule=rule)
+                    paired = d is not None and c != "nominal"
+                    row.append(text + (f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})" if paired else ""))  # type: ignore[index]
+                body.append([c, *row])
+            title = f"**Robustness: {label} of the final models, {RULE_TITLES[rule]}** (Δ: paired change)"
+            lines += ["", title, "", *md_table(["condition", "scripted", *names], body)]
         return lines
 
 
@@ -817,8 +774,8 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         "# Reproduction of the paper: tables",
         "",
         f"{head}; `README.md` beside it says what is measured.",
-        "",
     ]
+    lines.append("")
     written, robust, runs, scripted_rows, sweeps = [], [], [], [], []
     for folder in folders:
         tables = PaperTables.read(folder)
@@ -837,10 +794,10 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
                     "group": g.key,
                     **{k: run.status.get(k) for k in ("seed", "status", "trials")},
                 }
-                row.update(
-                    final_n_basis=basis[max(basis)] if basis else None,
-                    wall_time_s=run.status.get("wall_time_s"),
-                )
+                row |= {
+                    "final_n_basis": basis[max(basis)] if basis else None,
+                    "wall_time_s": run.status.get("wall_time_s"),
+                }
                 runs.append(row | {"run_dir": os.path.relpath(run.run_dir, out)})
         seeds = sorted({run.status.get("seed") for g in tables.groups for run in g.runs})
         sweeps.append({"folder": str(folder), "task": task.name, "seeds": seeds, "failed": failures})
@@ -857,9 +814,8 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
     """Bars of each task's headline metric per condition and group, one panel per rule, with
     95% whiskers clipped to the metric's range."""
     tasks = [t for t in PAPER_TASKS.values() if any(r["task"] == t.name for r in rows)]
-    fig, axes = pyplot().subplots(
-        max(1, len(tasks)), 2, figsize=(14, 4.2 * max(1, len(tasks))), squeeze=False
-    )
+    n = max(1, len(tasks))
+    fig, axes = pyplot().subplots(n, 2, figsize=(14, 4.2 * n), squeeze=False)
     for ax_row, task in zip(axes, tasks, strict=False):
         (metric, ylabel, scale), sel = task.metrics[0], [r for r in rows if r["task"] == task.name]
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
@@ -874,16 +830,8 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
                 lo, hi = (
                     np.clip([r[f"{metric}_ci_{s}"] for _, r in pts], low, high) for s in ("low", "high")
                 )
-                err = np.clip([y - lo, hi - y], 0, None) * scale
-                width = 0.8 / len(groups)
-                ax.bar(
-                    [x for x, _ in pts],
-                    y * scale,
-                    width,
-                    yerr=err,
-                    color=COLORS.get(g),
-                    label=LABELS.get(g, g),
-                )
+                err, x = np.clip([y - lo, hi - y], 0, None) * scale, [x for x, _ in pts]
+                ax.bar(x, y * scale, 0.8 / len(groups), yerr=err, color=COLORS.get(g), label=LABELS.get(g, g))
             ax.set_xticks(range(len(conditions)), conditions, fontsize=8, rotation=15)
             ax.set(ylabel=ylabel, title=f"{task.title}: {RULE_TITLES[rule]}")
             ax.grid(axis="y", alpha=0.3)

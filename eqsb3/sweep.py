@@ -77,9 +77,7 @@ TRAINING_KEYS = ("env", "algo", "budget", "callbacks", "logging", "resume")
 
 # ----------------------------------------------------------------------------- schema
 @dataclass
-class SweepEntry:
-    """One base training config of a sweep."""
-
+class SweepEntry:  # one base training config of a sweep
     config: str = ""
     label: str | None = None
     set: dict[str, Any] = field(default_factory=dict)
@@ -87,18 +85,14 @@ class SweepEntry:
 
 
 @dataclass
-class EnvChoice:
-    """One value of the env axis."""
-
+class EnvChoice:  # one value of the env axis
     id: str | None = None
     kwargs: dict[str, Any] = field(default_factory=dict)
     label: str | None = None
 
 
 @dataclass
-class SweepConfig:
-    """A whole sweep config (its keys: ``configs/README.md``)."""
-
+class SweepConfig:  # a whole sweep config (its keys: configs/README.md)
     name: str | None = None
     configs: list[SweepEntry] = field(default_factory=list)
     seeds: list[int] = field(default_factory=lambda: [0])
@@ -110,9 +104,7 @@ class SweepConfig:
 
 
 @dataclass
-class Cell:
-    """One trainer run of a sweep."""
-
+class Cell:  # one trainer run of a sweep
     key: str
     group: str
     label: str
@@ -154,10 +146,7 @@ class SweepResult:
 
 # ----------------------------------------------------------------------------- loading
 def mapping_overrides(mapping: dict[str, Any], where: str) -> list[str]:
-    """``KEY=VALUE`` strings of a ``set`` mapping, with its keys checked.
-
-    :raises ConfigError: on an empty key part or a value that does not fit on one line
-    """
+    """``KEY=VALUE`` strings of a ``set`` mapping; :class:`ConfigError` on a bad key or value."""
     for key in mapping:
         if not key or any(not p for p in key.split(".")):
             raise ConfigError(f"{where}.{key}", "expected a dotted key such as budget.n_episodes")
@@ -165,10 +154,7 @@ def mapping_overrides(mapping: dict[str, Any], where: str) -> list[str]:
 
 
 def check_grid(grid: dict[str, Any], where: str) -> None:
-    """A grid's values must be non-empty lists of distinct values.
-
-    :raises ConfigError: otherwise
-    """
+    """Check that a grid's values are non-empty lists of distinct values (else :class:`ConfigError`)."""
     mapping_overrides(dict.fromkeys(grid), where)
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
@@ -179,19 +165,13 @@ def check_grid(grid: dict[str, Any], where: str) -> None:
 
 
 def check_label(key: str, label: str | None) -> None:
-    """A group label (``None`` or a name without ``/``).
-
-    :raises ConfigError: otherwise
-    """
+    """Check a group label: ``None`` or a name without ``/`` (else :class:`ConfigError`)."""
     if label is not None and (not label or "/" in label):
         raise ConfigError(key, f"expected a name without '/', found {label!r}")
 
 
 def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
-    """Check the structure of a sweep config (not the cells: see :func:`plan_sweep`).
-
-    :raises ConfigError: on an unknown key, a wrong type or a value out of range
-    """
+    """Check the structure of a sweep config (the cells: :func:`plan_sweep`); :class:`ConfigError` if bad."""
     if not isinstance(data, dict):
         raise ConfigError("config", f"expected a mapping, found {describe_value(data)}")
     training = [k for k in TRAINING_KEYS if k in data]
@@ -209,9 +189,8 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     spec.name = spec.name if spec.name is not None else name or "sweep"
     check_folder_name("name", spec.name)
     if not spec.configs:
-        raise ConfigError(
-            "configs", "expected a non-empty list of training configs (names or paths), found none"
-        )
+        message = "expected a non-empty list of training configs (names or paths), found none"
+        raise ConfigError("configs", message)
     for i, entry in enumerate(spec.configs):
         if not entry.config:
             raise ConfigError(f"configs[{i}].config", "expected a config name or path, found none")
@@ -234,10 +213,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
 
 
 def resolve_config(text: str, key: str, base_dir: Path | None = None) -> Path:
-    """The YAML file a config key names: a path (from the cwd, else from ``base_dir``) or a shipped name.
-
-    :raises ConfigError: when there is no such file or shipped config
-    """
+    """The YAML file a config key names (a path from the cwd, else from ``base_dir``, or a shipped name)."""
     if not Path(text).is_file() and base_dir is not None and (base_dir / text).is_file():
         return (base_dir / text).resolve()
     try:
@@ -260,17 +236,12 @@ def env_label(env: EnvChoice) -> str:
     return ",".join(parts + [f"{k}={short_text(v)}" for k, v in env.kwargs.items()])
 
 
-def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True) -> SweepPlan:
-    """Expand a sweep config into its cells, and validate every cell like the trainer does.
-
-    :raises ConfigError: on the first problem, naming the key and the cell
-    """
+def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
+    """Expand a sweep config into its cells, each validated like the trainer does (:class:`ConfigError`)."""
     common = mapping_overrides(spec.set, "set")
     envs: list[EnvChoice | None] = list(spec.envs) if spec.envs else [None]
     # One piece per cell group: (entry index, entry, data, label, entry set, env set, env part, grid set)
-    pieces: list[
-        tuple[int, SweepEntry, dict[str, Any], str, list[str], list[str], str | None, list[Any]]
-    ] = []
+    pieces: list[tuple[Any, ...]] = []
     for i, entry in enumerate(spec.configs):
         path = resolve_config(entry.config, f"configs[{i}].config", source.parent if source else None)
         data = read_yaml(path, key=f"configs[{i}].config")
@@ -284,9 +255,8 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True
             env_set += [format_override(f"env.kwargs.{k}", v) for k, v in (env.kwargs if env else {}).items()]
             env_part = env_label(env) if len(envs) > 1 and env is not None else None
             for values in itertools.product(*grid.values()):
-                grid_set = [
-                    (k, format_override(k, v), short_text(v)) for k, v in zip(grid, values, strict=True)
-                ]
+                pairs = zip(grid, values, strict=True)
+                grid_set = [(k, format_override(k, v), short_text(v)) for k, v in pairs]
                 label = entry.label or own_name or path.stem
                 pieces.append((i, entry, data, label, entry_set, env_set, env_part, grid_set))
     # A grid key is part of the group names where it takes more than one value (by its last
@@ -300,8 +270,7 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True
     short_names = {k: k.rsplit(".", 1)[-1] if last[k.rsplit(".", 1)[-1]] == 1 else k for k in varying}
     names = [
         ",".join(
-            [p[3], *([p[6]] if p[6] else [])]
-            + [f"{short_names[k]}={v}" for k, _, v in p[7] if k in short_names]
+            [p[3], *filter(None, p[6:7])] + [f"{short_names[k]}={v}" for k, _, v in p[7] if k in short_names]
         )
         for p in pieces
     ]
@@ -325,13 +294,11 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None, check: bool = True
         for seed in spec.seeds:
             key = f"{name}/seed{seed}"
             try:
-                config = from_dict(
-                    apply_overrides(data, overrides) | {"name": name, "seeds": [seed]}, name=name
-                )
+                cell_data = apply_overrides(data, overrides) | {"name": name, "seeds": [seed]}
+                config = from_dict(cell_data, name=name)
                 if config.resume is not None:
                     config.resume = str(Path(config.resume).resolve())
-                if check:
-                    check_config(config)
+                check_config(config)
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [cell {key}]") from None
             cells.append(Cell(key, name, label, entry.config, varied, seed, to_dict(config)))
@@ -342,17 +309,13 @@ def sweep_from_dict(
     data: dict[str, Any],
     name: str | None = None,
     overrides: Sequence[str] = (),
-    check: bool = True,
     source: Path | None = None,
 ) -> SweepPlan:
-    """Build and validate a sweep from plain data (what a sweep YAML file holds).
-
-    :raises ConfigError: on any problem (one line naming the key)
-    """
+    """Build and validate a sweep from plain data (what a sweep YAML file holds)."""
     existing = data.get("overrides")
     if overrides and (existing is None or isinstance(existing, list)):
         data = {**data, "overrides": [*(existing or []), *overrides]}
-    return plan_sweep(parse_sweep(data, name=name), source=source, check=check)
+    return plan_sweep(parse_sweep(data, name=name), source=source)
 
 
 def load_sweep(
@@ -360,23 +323,17 @@ def load_sweep(
     overrides: Sequence[str] = (),
     seeds: Sequence[int] | None = None,
     name: str | None = None,
-    check: bool = True,
 ) -> SweepPlan:
     """Load and validate a sweep config file (a path or a shipped name such as ``compare_ball``).
 
     :param overrides: ``--set`` overrides of every cell
     :param seeds: replaces ``seeds`` (``--seed``)
     :param name: replaces ``name``
-    :param check: also check every cell against the registry
-    :raises ConfigError: on any problem (one line naming the key)
     """
     path = find_config(path_or_name).resolve()
-    data = (
-        read_yaml(path)
-        | ({"seeds": list(seeds)} if seeds is not None else {})
-        | ({"name": name} if name else {})
-    )
-    return sweep_from_dict(data, path.stem, overrides, check, source=path)
+    replaced = {"seeds": None if seeds is None else list(seeds), "name": name}
+    data = read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
+    return sweep_from_dict(data, path.stem, overrides, source=path)
 
 
 # ----------------------------------------------------------------------------- one cell
@@ -414,12 +371,8 @@ def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, 
     except Exception as exc:
         new = [d for d in run_dirs_of(log_path, group, seed) if d not in before]
         record = record_from_run(new[-1]) if new else {"run_dir": None}
-        return record | {
-            "status": "failed",
-            "host": host,
-            "error": one_line(exc),
-            "traceback": traceback.format_exc(),
-        }
+        record |= {"status": "failed", "host": host, "error": one_line(exc)}
+        return record | {"traceback": traceback.format_exc()}
     record = record_from_run(result.run_dir) | {"status": result.status, "host": host}
     return record | ({"error": "interrupted"} if result.status == "interrupted" else {})
 
@@ -556,14 +509,10 @@ def run_local(
 def check_backend(
     backend: str, address: str | None, max_concurrent: int | None, choices: Sequence[str] = ("local", "ray")
 ) -> None:
-    """Check the options of a many-runs tool (``--backend``, ``--address``, ``--max-concurrent``).
-
-    :raises ConfigError: on a bad combination, or Ray asked for and missing
-    """
+    """Check ``--backend``, ``--address``, ``--max-concurrent`` of a many-runs tool (:class:`ConfigError`)."""
     if backend not in choices:
-        raise ConfigError(
-            "--backend", f"expected {' or '.join(choices)}{suggest(backend, choices)}, found {backend!r}"
-        )
+        found = f"{suggest(backend, choices)}, found {backend!r}"
+        raise ConfigError("--backend", f"expected {' or '.join(choices)}{found}")
     check_positive("--max-concurrent", max_concurrent)
     if address is not None and backend != "ray":
         raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
@@ -588,16 +537,12 @@ def add_backend_options(parser: argparse.ArgumentParser, choices: Sequence[str],
 
 
 def import_ray() -> Any:
-    """Import Ray, or fail with the install hint.
-
-    :raises ConfigError: (key ``--backend``) when Ray is not installed
-    """
+    """Import Ray, or raise :class:`ConfigError` (key ``--backend``) with the install hint."""
     try:
         import ray
     except ImportError:
-        raise ConfigError(
-            "--backend", f"expected Ray to be installed for --backend ray: {RAY_INSTALL_HINT}"
-        ) from None
+        message = f"expected Ray to be installed for --backend ray: {RAY_INSTALL_HINT}"
+        raise ConfigError("--backend", message) from None
     return ray
 
 
@@ -714,11 +659,8 @@ def write_summary(
 
 @contextlib.contextmanager
 def sweep_lock(sweep_dir: Path) -> Iterator[None]:
-    """Hold ``<sweep>/.sweep.lock`` (an ``flock``, released even if the process dies), so that two
-    sweeps never run into the same folder at once (where there is no ``fcntl``: no lock).
-
-    :raises ConfigError: (key ``--log-dir``) when another process holds it
-    """
+    """Hold ``<sweep>/.sweep.lock`` (an ``flock``, released even if the process dies; none without
+    ``fcntl``): two sweeps never run into one folder (:class:`ConfigError` on ``--log-dir``)."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - Windows
@@ -755,15 +697,13 @@ def run_sweep(
     :param max_concurrent: cells running at once (default: the cores; on a cluster, no limit)
     :param plot: write the report of :mod:`eqsb3.report` (``None``: the sweep's ``plot``)
     :param quiet: print nothing but errors
-    :raises ConfigError: on a bad backend option, Ray missing, or another sweep in the same folder
     """
     check_backend(backend, address, max_concurrent)
     sweep_dir = (Path(log_dir) / plan.name).resolve()
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with sweep_lock(sweep_dir):
-        return locked_sweep(
-            plan, sweep_dir, backend, address, max_concurrent, quiet, plan.spec.plot if plot is None else plot
-        )
+        plot = plan.spec.plot if plot is None else plot
+        return locked_sweep(plan, sweep_dir, backend, address, max_concurrent, quiet, plot)
 
 
 def locked_sweep(
@@ -777,10 +717,8 @@ def locked_sweep(
 ) -> SweepResult:
     """The body of :func:`run_sweep`, in a locked sweep folder."""
     again = f"python -m {PROG} --config {sweep_dir / 'sweep.yaml'} --log-dir {sweep_dir.parent}"
-    write_text_atomic(
-        sweep_dir / "sweep.yaml",
-        dump_yaml(spec_data(plan), f"The sweep as run; repeat (or resume) it with\n{again}"),
-    )
+    header = f"The sweep as run; repeat (or resume) it with\n{again}"
+    write_text_atomic(sweep_dir / "sweep.yaml", dump_yaml(spec_data(plan), header))
 
     def say(text: str) -> None:
         if not quiet:
@@ -801,9 +739,7 @@ def locked_sweep(
     info["started"] = datetime.fromtimestamp(started).isoformat(timespec="seconds")
     write_summary(sweep_dir, plan, records, info)
     n_skip = len(plan.cells) - len(todo)
-    say(
-        f"{plan.name}: {len(plan.cells)} cells, {n_skip} done, {len(todo)} to run on {backend} -> {sweep_dir}"
-    )
+    say(f"{plan.name}: {len(records)} cells, {n_skip} done, {len(todo)} to run on {backend} -> {sweep_dir}")
     index = {cell.key: i for i, cell in enumerate(plan.cells)}
     todo.sort(key=lambda c: (plan.spec.seeds.index(c.seed), index[c.key]))  # every group's first seed early
     finished = 0
@@ -819,16 +755,14 @@ def locked_sweep(
             if runs and runs[-1].stat().st_mtime >= started:  # the run folder it left
                 record.update({k: v for k, v in record_from_run(runs[-1]).items() if k != "status"})
         finished += 1
-        metrics = [
-            f"{r} {record[f'{r}_mean_steps_to_goal']:.1f}"
-            for r in RULES
-            if record.get(f"{r}_mean_steps_to_goal") is not None
-        ]
-        detail = f" ({', '.join(metrics)} steps to the goal)" if metrics else ""
-        say(
-            f"[{finished}/{len(todo)}] {job.key} {record['status']}"
-            + (f": {record['error']}" if record.get("error") else detail)
+        steps = {r: record.get(f"{r}_mean_steps_to_goal") for r in RULES}
+        metrics = ", ".join(f"{r} {v:.1f}" for r, v in steps.items() if v is not None)
+        detail = (
+            f": {record['error']}"
+            if record.get("error")
+            else f" ({metrics} steps to the goal)" * bool(metrics)
         )
+        say(f"[{finished}/{len(todo)}] {job.key} {record['status']}{detail}")
         write_summary(sweep_dir, plan, records, info)
 
     jobs = (Job(c.key, run_cell, (c.config, c.seed, str(sweep_dir))) for c in todo)
@@ -837,9 +771,8 @@ def locked_sweep(
         if record["status"] == "pending":  # never started (Ctrl-C)
             record.update(status="cancelled", error="cancelled")
     mark_dead_attempts(sweep_dir, plan.cells, started)
-    info.update(
-        finished=datetime.now().isoformat(timespec="seconds"), wall_time_s=round(time.time() - started, 3)
-    )
+    info["finished"] = datetime.now().isoformat(timespec="seconds")
+    info["wall_time_s"] = round(time.time() - started, 3)
     write_summary(sweep_dir, plan, records, info)
     counts = collections.Counter(r["status"] for r in records)
     parts = [f"{counts[s]} {s}" for s in ("completed", "failed", "interrupted", "cancelled") if counts.get(s)]
@@ -887,15 +820,15 @@ def spec_data(plan: SweepPlan) -> dict[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m eqsb3.sweep``."""
     parser = argparse.ArgumentParser(
+        description="Run a sweep of ordinary trainer runs (configs x envs x grids x seeds), "
+        "in local worker processes or on Ray.",
         prog=PROG,
         usage="python -m eqsb3.sweep --config FILE|NAME [--backend local|ray] [--address ADDR] "
         "[--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...] [--dry-run]",
-        description="Run a sweep of ordinary trainer runs (configs x envs x grids x seeds), "
-        "in local worker processes or on Ray.",
         epilog="Shipped sweeps: compare_ball (EQ vs Q-learning vs DQN, 5 seeds), paper_ball, paper_goalie.",
     )
     parser.add_argument(
-        "--config", required=True, metavar="FILE|NAME", help="the sweep config (a file or a name)"
+        "--config", required=True, metavar="FILE|NAME", help="the sweep config (file or name)"
     )
     add_backend_options(parser, ("local", "ray"), "cells")
     parser.add_argument("--no-plot", action="store_true", help="do not write the report at the end")
@@ -922,9 +855,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for cell in plan.cells:
                 done = find_completed(sweep_dir, cell) if sweep_dir.is_dir() else None
                 state = f"done: {done}" if done is not None else "to run"
-                print(
-                    f"{cell.key}\t{cell.config['algo']['name']}\t{'; '.join(cell.overrides) or '-'}\t{state}"
-                )
+                algo, overrides = cell.config["algo"]["name"], "; ".join(cell.overrides) or "-"
+                print(f"{cell.key}\t{algo}\t{overrides}\t{state}")
             return 0
         plot = False if args.no_plot else None
         result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)

@@ -220,9 +220,8 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     check_seeds("seeds", spec.seeds)
     check_positive("n_trials", spec.n_trials, allow_none=False)
     if spec.sampler.n_startup_trials < 0:
-        raise ConfigError(
-            "sampler.n_startup_trials", f"expected 0 or more, found {spec.sampler.n_startup_trials}"
-        )
+        message = f"expected 0 or more, found {spec.sampler.n_startup_trials}"
+        raise ConfigError("sampler.n_startup_trials", message)
     if not spec.space:
         raise ConfigError("space", "expected at least one key to tune, found none")
     space = {key: build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}
@@ -303,9 +302,8 @@ def import_optuna() -> Any:
     try:
         import optuna
     except ImportError:
-        raise ConfigError(
-            "--backend", f"expected Optuna to be installed for tuning: {RAY_INSTALL_HINT}"
-        ) from None
+        message = f"expected Optuna to be installed for tuning: {RAY_INSTALL_HINT}"
+        raise ConfigError("--backend", message) from None
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     return optuna
 
@@ -339,10 +337,8 @@ def search(
         for _ in range(n_total):  # asked one at a time, when a worker is free
             trial = study.ask(dists)
             name = f"trial_{trial.number:04d}"
-            asked[name], rows[name] = (
-                trial,
-                {"trial": name, "status": "pending", "params": dict(trial.params)},
-            )
+            asked[name] = trial
+            rows[name] = {"trial": name, "status": "pending", "params": dict(trial.params)}
             yield Job(name, run_trial, (plan.trial_data, dict(trial.params), name, str(tune_dir)))
 
     def on_done(job: Job, outcome: Outcome) -> None:
@@ -354,10 +350,11 @@ def search(
             row.update(status=outcome.status, objective=None, error=outcome.error, per_seed=[], run_dirs=[])
             study.tell(asked[job.key], state=optuna.trial.TrialState.FAIL)
         done = f"[{sum(r['status'] != 'pending' for r in rows.values())}/{n_total}] {job.key}"
-        params = ", ".join(
-            f"{k.rsplit('.', 1)[-1]}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+        shown = {
+            k: f"{k.rsplit('.', 1)[-1]}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
             for k, v in row["params"].items()
-        )
+        }
+        params = ", ".join(shown.values())
         if row["objective"] is not None:
             say(f"{done}: {row['objective']:.2f} ({params})")
         elif outcome.status == "failed":
@@ -432,25 +429,19 @@ def run_tune(
     completed = [r for r in rows if r["status"] == "completed" and r.get("objective") is not None]
     best = min(completed, key=lambda r: r["objective"]) if completed else None
     best_path = write_best(plan, best, tune_dir / "best.yaml", len(completed)) if best is not None else None
-    info.update(
-        finished=datetime.now().isoformat(timespec="seconds"), wall_time_s=round(time.time() - started, 3)
-    )
+    info["finished"] = datetime.now().isoformat(timespec="seconds")
+    info["wall_time_s"] = round(time.time() - started, 3)
     info.update(best=best, best_config=str(best_path) if best_path is not None else None)
     seed_columns = [f"seed_{s}" for s in data["seeds"]]
     table = [
-        {**row, **row["params"], **dict(zip(seed_columns, row.get("per_seed") or [], strict=False))}
-        for row in rows
+        {**r, **r["params"], **dict(zip(seed_columns, r.get("per_seed") or [], strict=False))} for r in rows
     ]
-    write_csv(
-        tune_dir / "tune_trials.csv",
-        table,
-        ["trial", "status", "objective", *plan.space, *seed_columns, "error"],
-    )
+    fields = ["trial", "status", "objective", *plan.space, *seed_columns, "error"]
+    table_path = tune_dir / "tune_trials.csv"
+    write_csv(table_path, table, fields)
     write_json_atomic(tune_dir / "tune_summary.json", {**info, "trials": rows})
     n_failed = sum(1 for r in rows if r["status"] == "failed")
-    say(
-        f"{plan.name}: {len(completed)} trials completed, {n_failed} failed -> {tune_dir / 'tune_trials.csv'}"
-    )
+    say(f"{plan.name}: {len(completed)} trials completed, {n_failed} failed -> {table_path}")
     if best is not None:
         say(f"best: {best['trial']}: {best['objective']:.3f} ({best['params']}) -> {best_path}")
     if completed:  # the trials' learning curves and final metrics, as for a sweep
@@ -471,18 +462,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Tune a training config's keys with Optuna's TPE on the paper's metric (Ray or local).",
         epilog="Shipped tune config: tune_eq_ball.",
     )
-    parser.add_argument(
-        "--config", required=True, metavar="FILE|NAME", help="the tune config (a file or a name)"
-    )
+    parser.add_argument("--config", required=True, metavar="FILE|NAME", help="the tune config (file or name)")
     parser.add_argument("--n-trials", type=int, metavar="N", help="number of trials (replaces n_trials)")
     add_backend_options(parser, BACKENDS, "trials")
     args = parser.parse_args(argv)
     try:
         check_positive("--n-trials", args.n_trials)
         check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
-        plan = load_tune(
-            args.config, overrides=args.set, seeds=args.seed, n_trials=args.n_trials, name=args.name
-        )
+        plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)
     except ConfigError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)

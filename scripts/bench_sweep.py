@@ -1,11 +1,9 @@
 """Wall-clock speed-up of the sweep backends over running the same cells one after another.
 
-The same cells (by default 8: EQ and tabular Q-learning on the ball task, 4 seeds, 200 trials)
-run three ways in one invocation: ``sequential`` (:func:`eqsb3.train.run` here, one torch
-thread), ``local`` (:func:`eqsb3.sweep.run_sweep`, one worker process per core) and ``ray``
-(a new local Ray instance, timed with and without starting it; skipped without Ray). First
-it measures what the machine allows right now: ``workers`` CPU-bound loops side by side
-against one after another. The final metrics of the three must be identical.
+The same cells (8 by default: ball_eq and ball_qlearning, 4 seeds, 200 trials) run ``sequential``
+(:func:`eqsb3.train.run`, one torch thread), ``local`` and ``ray`` (:func:`eqsb3.sweep.run_sweep`;
+Ray timed with and without starting it), after a measure of what the machine allows right now.
+The final metrics of the three must be identical.
 
 Usage: ``python scripts/bench_sweep.py [--episodes 200] [--seeds 4] [--workers N] [--keep DIR]``
 """

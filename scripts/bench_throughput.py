@@ -1,13 +1,10 @@
 """Env steps per second of EQ against SB3's off-policy loop, measured in one run.
 
-On the same env (the ball task by default): ``random``, SB3's off-policy loop acting at random
-without training (DQN before ``learning_starts``) in EQ's 128-step ``collect_rollouts`` chunks,
-the ceiling of any SB3 off-policy algorithm here; ``eq``, EQ with 16 Gaussians (4 x 4) and the
-unification callback (the paper's settings); ``eq_no_callback`` and ``eq_no_merge`` (a callback
-that never merges, ``threshold=inf``), for the callback's own per-step cost ``1/eq_no_merge -
-1/eq_no_callback``; ``dqn``, SB3 DQN with ``train_freq=1``; ``eq_x8``, ``eq`` on 8 vectorized
-envs (steps over all envs). Each is repeated ``--repeats`` times, interleaved so that load hits
-all alike, and the median reported. The ratios are only meaningful on a quiet machine.
+``random``: SB3's off-policy loop acting at random without training (DQN before
+``learning_starts``) in EQ's 128-step chunks, the ceiling here; ``eq``: EQ, 4 x 4 Gaussians and
+the unification callback; ``eq_no_callback`` / ``eq_no_merge`` (``threshold=inf``): the callback's
+own per-step cost; ``dqn``: SB3 DQN, ``train_freq=1``; ``eq_x8``: ``eq`` on 8 vectorized envs.
+Interleaved repeats, medians; the ratios are only meaningful on a quiet machine.
 
 Usage: ``python scripts/bench_throughput.py [--steps 20000] [--repeats 3] [--output FILE]``
 """

@@ -1,9 +1,7 @@
 """Apply one-line mutants to the package, one at a time, and check that the tests catch each.
 
-The mutants (``tests/mutants.yaml``) are the ones a review found surviving the default test run
-(issue 9). For each: the source text is replaced, the test files below run (``pytest -q -p
-no:cacheprovider``), the file is restored (even on Ctrl-C), and the failing tests are listed. A
-mutant is caught when at least one test fails.
+Each mutant of ``tests/mutants.yaml`` (issue 9) replaces its text, the test files below run, the
+file is restored (even on Ctrl-C); caught when a test fails.
 
 Usage: ``python scripts/check_mutants.py [--output results/mutants.md] [--only NAME ...]``
 """

@@ -1,14 +1,11 @@
 """Open figures and drawing time of a long unification run with hundreds of merges.
 
-Trains EQ on ``MountainCar-v0`` through the trainer (``eqsb3.train.run``) from a 15 x 15 Gaussian
-grid (225 functions) with unification on every rewarded step (MountainCar pays -1 on every step,
-so ``S`` advances every step and merges come by the hundred) and TensorBoard on, so that the
-basis-allocation figure is drawn. Reports the merges, the figures written, the most figures open
-at once (sampled after every drawing) and after the run, and the share of the run's wall time
-spent drawing them (``UnificationCallback.figure_seconds``).
+EQ on ``MountainCar-v0`` through the trainer from a 15 x 15 Gaussian grid, unification on every
+rewarded step (-1 on every step: merges by the hundred) and TensorBoard on: the merges, figures
+written, most open at once and after the run, and the share of wall time spent drawing.
 
 Usage: ``python scripts/measure_figures.py [--steps 40000] [--output results/figures.md]``
-(``--every-merge`` lifts the time budget: a figure after every merge, the old cadence).
+(``--every-merge``: no time budget, a figure after every merge).
 """
 
 from __future__ import annotations

@@ -1,12 +1,9 @@
 """Which reading of eq. 23 keeps the learned policy through a merge? A measurement.
 
-Trains EQ (4 x 4 Gaussians + unification, the paper's parameters) on the ball task once per seed
-and weight rule (``paper``: ``W_n + W_m``; ``preserve``: ``W_n B_n(mu_new) + W_m B_m(mu_new)``).
-At every merge it compares the policy just before and after on a fixed 21 x 21 grid over the
-observation space: ``greedy agreement`` (the fraction of points whose greedy action is
-unchanged), ``Boltzmann TV`` (the mean total-variation distance between the eq. 27 action
-distributions) and ``|dU| at mu_new`` (``max_a |U_after(x, a) - U_before(x, a)|`` at the point
-nearest the new centre). Prints a markdown table (and writes it with ``--output``).
+EQ (4 x 4 Gaussians + unification, the paper's parameters) on the ball task per seed and weight
+rule (``paper``: ``W_n + W_m``; ``preserve``: ``W_n B_n(mu_new) + W_m B_m(mu_new)``); at every
+merge, on a 21 x 21 grid: the fraction of unchanged greedy actions, the mean total-variation
+distance of the eq. 27 distributions, and ``max_a |dU|`` at the point nearest the new centre.
 
 Usage: ``python scripts/measure_weight_rules.py [--seeds 5] [--trials 200] [--output FILE]``
 """

@@ -3,11 +3,9 @@
     python scripts/self_org.py --output results/self_org            # the committed run
     python scripts/self_org.py --output /tmp/so --seeds 0 1 2 --placements 50   # a quick look
 
-Each entry is an ordinary trainer run (``eqsb3.train.run``) of a shipped config, evaluated on
-200 fixed placements (evaluation seed of the configs) by both rules after its last trial;
-the scripted policies are measured on the same placements. Writes ``runs.csv`` (one row per
-run), ``goalie_allocations.png`` and ``README.md`` (mean and 95% t-interval over seeds),
-which says this command. MountainCar: 3 seeds, 20k steps, greedy mean of 100 episodes every 2.5k.
+Trainer runs of shipped configs, evaluated after the last trial on 200 fixed placements by both
+rules, and the scripted policies on the same placements: ``runs.csv``, ``goalie_allocations.png``
+and ``README.md`` (mean, 95% t-interval). MountainCar: 3 seeds, 20k steps, greedy every 2.5k.
 """
 
 from __future__ import annotations
