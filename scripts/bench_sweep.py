@@ -1,11 +1,9 @@
 """Wall-clock speed-up of the sweep backends over running the same cells one after another.
 
-The same cells (by default 8: EQ and tabular Q-learning on the ball task, 4 seeds, 200 trials)
-run three ways in one invocation: ``sequential`` (:func:`eqsb3.train.run` here, one torch
-thread), ``local`` (:func:`eqsb3.sweep.run_sweep`, one worker process per core) and ``ray``
-(a new local Ray instance, timed with and without starting it; skipped without Ray). First
-it measures what the machine allows right now: ``workers`` CPU-bound loops side by side
-against one after another. The final metrics of the three must be identical.
+The same cells (8 by default: ball_eq and ball_qlearning, 4 seeds, 200 trials) run ``sequential``
+(:func:`eqsb3.train.run`, one torch thread), ``local`` and ``ray`` (:func:`eqsb3.sweep.run_sweep`;
+Ray timed with and without starting it), after a measure of what the machine allows right now.
+The final metrics of the three must be identical.
 
 Usage: ``python scripts/bench_sweep.py [--episodes 200] [--seeds 4] [--workers N] [--keep DIR]``
 """
@@ -37,9 +35,10 @@ def make_plan(episodes: int, seeds: int) -> SweepPlan:
     points = sorted({max(1, episodes // 4), max(1, episodes // 2), episodes})
     overrides = {"budget.n_episodes": episodes, "callbacks.evaluation.at_trials": points}
     overrides |= {"callbacks.evaluation.n_episodes": 20, "callbacks.checkpoint.enabled": False}
-    data = {"name": "bench_sweep", "configs": ["ball_eq", "ball_qlearning"], "seeds": list(range(seeds))}
+    overrides |= {"callbacks.unification.log_figure": False}
+    configs, seeds_ = ["ball_eq", "ball_qlearning"], list(range(seeds))
     return sweep_from_dict(
-        data | {"set": overrides | {"callbacks.unification.log_figure": False}, "plot": False}
+        {"name": "bench_sweep", "configs": configs, "seeds": seeds_, "set": overrides, "plot": False}
     )
 
 
@@ -67,7 +66,7 @@ def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[st
     return {r["cell"]: r["greedy_mean_steps_to_goal"] for r in result.records}
 
 
-def _spin(n: int) -> float:
+def spin(n: int) -> float:
     """A CPU-bound pure-Python loop (the calibration's unit of work); returns its own time."""
     start, x = time.perf_counter(), 0
     for i in range(n):
@@ -77,12 +76,12 @@ def _spin(n: int) -> float:
 
 def machine_capacity(workers: int, n: int = 6_000_000) -> float:
     """How much faster ``workers`` copies of a CPU-bound loop finish side by side than in turn."""
-    alone = sum(_spin(n) for _ in range(workers))
+    alone = sum(spin(n) for _ in range(workers))
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        list(pool.map(_spin, [1000] * workers))  # start the workers first
+        list(pool.map(spin, [1000] * workers))  # start the workers first
         start = time.perf_counter()
-        list(pool.map(_spin, [n] * workers))
+        list(pool.map(spin, [n] * workers))
         return alone / (time.perf_counter() - start)
 
 
