@@ -34,12 +34,8 @@ def plot_basis_allocation(
     each basis function is drawn at its centre, coloured by the greedy action there, with its
     1-sigma extent: an ellipse in 2-D (the first two axes), its curve ``B_m(x)`` in 1-D.
 
-    :param policy: the policy to draw
     :param ax: axes to draw into (a new figure when None)
-    :param title: the axes title
     :param action_names: a legend label per action (default ``a0, a1, ...``)
-    :param axis_labels: labels of the observation axes
-    :return: the figure
     """
     d = policy.observation_space.shape[0]
     if ax is None:
@@ -60,18 +56,18 @@ def plot_basis_allocation(
     centers = policy.mu_np
     greedy = policy.q_values(centers).argmax(axis=1)
 
+    background = {
+        "cmap": cmap,
+        "vmin": -0.5,
+        "vmax": k - 0.5,
+        "alpha": 0.25,
+        "origin": "lower",
+        "aspect": "auto",
+    }
     if d == 1:
         xs = np.linspace(low[0], high[0], 600)[:, None]
-        actions = policy.q_values(xs).argmax(axis=1)
         ax.imshow(
-            actions[None, :],
-            extent=(low[0], high[0], 0.0, 1.05),
-            aspect="auto",
-            cmap=cmap,
-            vmin=-0.5,
-            vmax=k - 0.5,
-            alpha=0.25,
-            origin="lower",
+            policy.q_values(xs).argmax(axis=1)[None, :], extent=(low[0], high[0], 0.0, 1.05), **background
         )
         b, _ = policy.features(xs)
         for m in range(policy.n_basis):
@@ -88,17 +84,7 @@ def plot_basis_allocation(
         if d > 2:  # other axes at the middle of their range
             mesh[:, 2:] = 0.5 * (low[2:] + high[2:])
         actions = policy.q_values(mesh).argmax(axis=1).reshape(_GRID, _GRID)
-        ax.imshow(
-            actions,
-            extent=(low[0], high[0], low[1], high[1]),
-            origin="lower",
-            cmap=cmap,
-            vmin=-0.5,
-            vmax=k - 0.5,
-            alpha=0.25,
-            aspect="auto",
-            interpolation="nearest",
-        )
+        ax.imshow(actions, extent=(low[0], high[0], low[1], high[1]), interpolation="nearest", **background)
         for m in range(policy.n_basis):
             vals, vecs = np.linalg.eigh(policy.cov_np[m][:2, :2])
             angle = float(np.degrees(np.arctan2(vecs[1, -1], vecs[0, -1])))
@@ -122,14 +108,8 @@ def plot_basis_allocation(
     if d > 1:
         ax.set_ylabel(labels[1])
     handles = [Patch(facecolor=palette[i], label=names[i]) for i in range(k)]
-    ax.legend(
-        handles=handles,
-        loc="center left",
-        bbox_to_anchor=(1.01, 0.5),
-        fontsize=8,
-        title="greedy action",
-        title_fontsize=8,
-    )
+    legend = {"loc": "center left", "bbox_to_anchor": (1.01, 0.5), "title": "greedy action"}
+    ax.legend(handles=handles, fontsize=8, title_fontsize=8, **legend)
     ax.set_title(title or f"{policy.n_basis} basis functions", fontsize=10)
     fig.tight_layout()
     return fig

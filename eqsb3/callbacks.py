@@ -1,24 +1,16 @@
 """SB3 callbacks that glue the trainer together: trials, stopping, checkpoints, evaluation, progress.
 
-A *trial* is the paper's unit: one finished episode. With several training envs the
-trials of all envs are summed (SB3's :class:`StopTrainingOnMaxEpisodes` counts per env).
-
-SB3 calls a callback's ``on_step`` right after ``env.step`` and *before* the transition
-is stored and trained on. A callback that acted on the step that ends trial ``N`` would
-therefore see a model that has not yet learned from that trial's last transition (for
-the ball task, the rewarded one). The trial-based callbacks here act one step later, on
-the first step of trial ``N + 1``, which that model has not learned from yet: "after N
-trials" means exactly N trials learned from (as far as the algorithm's own update
-schedule goes: EQ learns every step, DQN every ``train_freq`` steps, PPO per rollout).
+A *trial* is the paper's unit: one finished episode, summed over the training envs. SB3
+calls ``on_step`` after ``env.step`` but *before* the transition is learned from, so the
+trial-based callbacks act one step after trial ``N`` ends: "after N trials" means N trials
+learned from (as far as the algorithm's update schedule goes).
 """
 
 from __future__ import annotations
 
-import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
 
@@ -42,23 +34,17 @@ from eqsb3.evaluation import (
     evaluate_rules,
     tag_suffix,
 )
-from eqsb3.io import deferred_sigint, write_csv, write_json_atomic
+from eqsb3.io import deferred_sigint, handling_sigint, write_csv, write_json_atomic
 
 
 class TrialCounterMixin:
-    """Counts trials (finished episodes over all envs) from SB3's ``dones`` local.
-
-    :ivar n_trials: trials finished so far, including ``initial_trials``
-    """
+    """Counts trials (finished episodes over all envs) from SB3's ``dones`` local into ``n_trials``."""
 
     n_trials: int
     locals: dict[str, Any]
 
     def _count_trials(self) -> int:
-        """Add this step's finished episodes to :attr:`n_trials`.
-
-        :return: the number of episodes that finished on this step
-        """
+        """Add this step's finished episodes to ``n_trials`` and return their number."""
         dones = self.locals.get("dones")
         done = int(np.sum(dones)) if dones is not None else 0
         self.n_trials += done
@@ -66,12 +52,10 @@ class TrialCounterMixin:
 
 
 class StopTrainingOnMaxTrials(TrialCounterMixin, StopTrainingOnMaxEpisodes):
-    """SB3's :class:`StopTrainingOnMaxEpisodes`, counting trials over all envs, and
+    """SB3's :class:`StopTrainingOnMaxEpisodes` counting trials over all envs (not per env),
     stopping one step after the last trial ends so that its last transition is learned.
 
-    :param max_trials: stop after this many trials in total (not per env)
     :param initial_trials: trials already done (when resuming)
-    :param verbose: 1 prints a line when it stops
     """
 
     def __init__(self, max_trials: int, initial_trials: int = 0, verbose: int = 0) -> None:
@@ -94,24 +78,16 @@ class StopTrainingOnMaxTrials(TrialCounterMixin, StopTrainingOnMaxEpisodes):
 
 
 class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
-    """SB3's :class:`CheckpointCallback`, also saving beside each ``<prefix>_<N>_steps.zip``
-    a ``<prefix>_<N>_steps.json`` (timesteps, trials) and, for EQ, the unification state
-    (``<prefix>_unification_<N>_steps``), so that a run can be resumed from it.
+    """SB3's :class:`CheckpointCallback`, also saving a ``<prefix>_<N>_steps.json`` (timesteps,
+    trials; written last: the checkpoint is complete) and EQ's unification state.
 
-    A checkpoint falls due every ``save_freq`` steps and is written at the start of the next
-    rollout (for EQ: within ``EQ.rollout_steps`` vector steps), when every step counted so far
-    has been learned from. SB3's own callback saves inside ``on_step``, before that step is
-    stored, so a resumed run would lose the step its counters include (and, on the ball task,
-    possibly a trial's only rewarded transition). ``<N>`` is the step count at the save.
+    A checkpoint falls due every ``save_freq`` env steps and is written at the next rollout
+    start, once every step it counts has been learned from (SB3's saves inside ``on_step``,
+    before the step is stored: a resumed run would lose it). ``<N>`` is the steps at the save.
 
-    :param save_freq: env steps (summed over envs) between two checkpoints
-    :param save_path: the checkpoints folder
-    :param n_envs: training envs (SB3 counts ``save_freq`` in calls, i.e. per vector step)
-    :param name_prefix: file-name prefix
-    :param unification: the run's unification callback, or ``None``
+    :param n_envs: training envs (SB3 counts ``save_freq`` per vector step)
+    :param unification: the run's unification callback, or None
     :param initial_trials: trials already done (when resuming)
-    :param save_replay_buffer: also save the replay buffer
-    :param verbose: 2 prints each save
     """
 
     def __init__(
@@ -152,12 +128,8 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
             buffer = getattr(self.model, "replay_buffer", None)
             if self.save_replay_buffer and buffer is not None:
                 self.model.save_replay_buffer(self._checkpoint_path("replay_buffer_", extension="pkl"))  # type: ignore[attr-defined]
-            vec_normalize = self.model.get_vec_normalize_env()
-            if self.save_vecnormalize and vec_normalize is not None:
-                vec_normalize.save(self._checkpoint_path("vecnormalize_", extension="pkl"))
             if self.unification is not None:
                 self.unification.save(self._checkpoint_path("unification_", "npz"))  # type: ignore[attr-defined]
-            # written last: a checkpoint is complete when its .json exists
             write_json_atomic(
                 Path(self._checkpoint_path(extension="json")),
                 {"timesteps": self.num_timesteps, "trials": self.n_trials},
@@ -165,11 +137,8 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
 
 
 class StopTrainingOnInterrupt(BaseCallback):
-    """Turns a Ctrl-C (SIGINT) during training into a stop at the end of the current step.
-
-    While :meth:`catching_sigint` is active (main thread only), the first SIGINT sets
-    :attr:`interrupted` and the next ``on_step`` returns False: the step the env was in
-    completes (EQ learns it), nothing is cut in half. A second SIGINT raises
+    """Within :meth:`catching_sigint` (main thread only), a first Ctrl-C sets ``interrupted``
+    and stops training at the end of the current step (EQ learns it); a second one raises
     ``KeyboardInterrupt`` at once.
 
     :param prog: the program name for the notice printed on the first Ctrl-C
@@ -183,34 +152,19 @@ class StopTrainingOnInterrupt(BaseCallback):
     def _on_step(self) -> bool:
         return not self.interrupted
 
-    @contextmanager
-    def catching_sigint(self) -> Iterator[None]:
+    def catching_sigint(self) -> AbstractContextManager[None]:
         """Install the handler for the block (a no-op outside the main thread)."""
-        if threading.current_thread() is not threading.main_thread():
-            yield
-            return
+        return handling_sigint(self._handle_sigint)
 
-        def handler(signum: int, frame: Any) -> None:
-            if self.interrupted:
-                raise KeyboardInterrupt
-            self.interrupted = True
-            notice = f"{self.prog}: stopping after this step (Ctrl-C again to abort)"
-            print(notice, file=sys.stderr, flush=True)
-
-        previous = signal.signal(signal.SIGINT, handler)
-        try:
-            yield
-        finally:
-            signal.signal(signal.SIGINT, previous)
+    def _handle_sigint(self, signum: int, frame: Any) -> None:
+        if self.interrupted:
+            raise KeyboardInterrupt
+        self.interrupted = True
+        print(f"{self.prog}: stopping after this step (Ctrl-C again to abort)", file=sys.stderr, flush=True)
 
 
 class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):
-    """SB3's :class:`ProgressBarCallback` counting trials instead of steps (for a budget in
-    trials, where the step total is only an upper bound).
-
-    :param total_trials: the trial budget
-    :param initial_trials: trials already done (when resuming)
-    """
+    """SB3's :class:`ProgressBarCallback` counting trials of a trial budget instead of steps."""
 
     def __init__(self, total_trials: int, initial_trials: int = 0) -> None:
         super().__init__()
@@ -231,20 +185,14 @@ class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):
 
 
 def progress_bar_available() -> bool:
-    """Whether SB3's progress bar can run (it needs ``tqdm`` and ``rich``).
-
-    :return: True when both import
-    """
+    """Whether SB3's progress bar can run (it needs ``tqdm`` and ``rich``)."""
     from stable_baselines3.common import callbacks as sb3_callbacks
 
     return sb3_callbacks.tqdm is not None
 
 
 class TrialCounter(TrialCounterMixin, BaseCallback):
-    """Counts trials (finished episodes over all envs); the trainer's record of progress.
-
-    :param initial_trials: trials already done (when resuming)
-    """
+    """Counts trials (finished episodes over all envs): the trainer's record of progress."""
 
     def __init__(self, initial_trials: int = 0) -> None:
         super().__init__()
@@ -258,22 +206,10 @@ class TrialCounter(TrialCounterMixin, BaseCallback):
 class TrialEvalCallback(TrialCounterMixin, EvalCallback):
     """Evaluate by the paper's protocol after given trial counts and/or every k steps.
 
-    Evaluations after ``N`` trials run one step after trial ``N`` ends (see
-    :mod:`eqsb3.callbacks`), so the model has learned from all ``N`` trials. With several
-    training envs a step can finish several trials; the row then records the actual count.
-    ``eval/*`` tags go to the model's logger; rows are appended to ``csv_path``.
-
-    :param eval_env: the evaluation env (see :func:`make_eval_env`)
-    :param at_trials: trial counts to evaluate after
-    :param every_steps: also evaluate every this many env steps (``None``: never)
-    :param n_eval_episodes: episodes (placements) per rule
-    :param rules: action rules to evaluate; the first ``greedy`` one (else the first) gets
-        the bare ``eval/*`` tags
-    :param seed: seed of every evaluation (see :func:`evaluate`)
-    :param csv_path: the evaluations CSV (``None``: no file)
-    :param final: evaluate when training ends unless that step was just evaluated
-    :param initial_trials: trials already done (when resuming)
-    :param verbose: 1 prints each evaluation
+    One step after trial ``N`` ends (a step can finish several trials: the row records the
+    actual count); ``eval/*`` tags go to the model's logger, rows to ``csv_path``. The
+    ``greedy`` rule (else the first) gets the bare ``eval/*`` tags, the others ``_<rule>``.
+    Keywords as in :class:`eqsb3.config.EvaluationConfig`; ``csv_path`` None: no file.
     """
 
     def __init__(
@@ -305,9 +241,7 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         self.last_results: dict[str, EvaluationResult] = {}
         self.history: list[dict[str, Any]] = []
 
-    def _init_callback(self) -> None:
-        # EvalCallback's warns when training and eval envs differ in type (subproc vs
-        # dummy), which is intended here; only the CSV folder is needed.
+    def _init_callback(self) -> None:  # not EvalCallback's: it warns on subproc vs dummy envs
         if self.csv_path is not None:
             self.csv_path.parent.mkdir(parents=True, exist_ok=True)
         if self.every_steps:
@@ -336,10 +270,7 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
             self.evaluate_now()
 
     def evaluate_now(self) -> dict[str, EvaluationResult]:
-        """Evaluate the model now by every rule, log the ``eval/*`` tags, append to the CSV.
-
-        :return: results by rule
-        """
+        """Evaluate now by every rule, log the ``eval/*`` tags, append to the CSV; results by rule."""
         if self.model.get_vec_normalize_env() is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
         results = evaluate_rules(self.model, self.eval_env, self.n_eval_episodes, self.rules, self.seed)  # type: ignore[arg-type]
@@ -370,19 +301,8 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
 
 
 class RobustnessCallback(BaseCallback):
-    """When training ends, evaluate the final model in other envs than it trained in (the
-    paper's robustness claim), by :func:`eqsb3.evaluation.evaluate_conditions`, into a CSV.
-
-    :param env_id: the training env's id
-    :param env_kwargs: the training env's kwargs
-    :param conditions: condition name -> env kwargs set on top of ``env_kwargs``
-    :param csv_path: the CSV to write (``robustness.csv``; the nominal env comes first)
-    :param n_eval_episodes: episodes per condition and rule
-    :param rules: the action rules
-    :param seed: the evaluation seed (the same placements as every evaluation)
-    :param n_envs: evaluation envs stepped together
-    :param counter: the run's trial counter (for the ``trials`` column)
-    """
+    """When training ends, :func:`eqsb3.evaluation.evaluate_conditions` of the final model into
+    ``csv_path`` (the robustness test); ``counter`` gives the ``trials`` column."""
 
     def __init__(
         self,

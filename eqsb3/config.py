@@ -1,48 +1,10 @@
 """The trainer's config: a schema of dataclasses, YAML loading, ``--set`` overrides and validation.
 
-A config is a YAML mapping with the sections below (every key is optional; a missing
-key takes the default shown)::
-
-    name: null            # run-folder group under the log dir; null: the config file's stem
-    env:
-      id: eqsb3/BallChase-v0   # a registered Gymnasium id ("module:Env-v0" imports module first)
-      kwargs: {}          # keyword arguments of gymnasium.make
-      n_envs: 1           # training envs
-      vec_env: dummy      # dummy (DummyVecEnv) or subproc (SubprocVecEnv)
-    algo:
-      name: eq            # eq, dqn, ppo, a2c, qrdqn (sb3-contrib) or "module:Class"
-      policy: null        # null: RBFPolicy for EQ, MlpPolicy otherwise
-      kwargs: {}          # constructor kwargs of the algorithm (learning_rate, gamma, ...)
-      policy_kwargs: {}   # constructor kwargs of the policy
-      device: cpu         # torch device
-    budget:
-      n_timesteps: null   # env steps (over all envs)
-      n_episodes: 200     # trials (episodes over all envs), the paper's unit
-    seeds: [0]            # one run per seed, one after another
-    resume: null          # a checkpoint .zip (or run folder) to continue training from
-    callbacks:
-      unification: {enabled: false, a: 1.0, b: 0.5, beta: 0.1, threshold: 0.25,
-                    weight_rule: null, count_on: reward, min_basis: 1,
-                    temperature: null, gap_temperature: null,
-                    log_figure: true}
-      growth: {enabled: false, coverage: 0.1, error_factor: 0.0, error_beta: 0.01,
-               max_basis: null, width: null}
-      checkpoint: {enabled: true, save_freq: 10000, save_replay_buffer: false}
-      evaluation: {enabled: true, at_trials: [10, 20, 30, 40, 50, 100, 150, 200],
-                   every_steps: null, n_episodes: 100, seed: 12345,
-                   rules: [greedy, stochastic], n_envs: 1, final: true,
-                   conditions: {}}   # name -> env kwargs: the final model in other envs
-    logging:
-      tensorboard: true
-      progress_bar: auto  # auto (on in a terminal, off when not a TTY or CI=true), true, false
-      log_interval: 1     # episodes for off-policy algorithms (EQ, DQN), rollouts for on-policy
-      verbose: 0
-
-Validation happens in two stages, both before anything runs: :func:`load_config` checks
-the structure (unknown keys with a suggestion, types, ranges) and :func:`check_config`
-checks what needs imports (the env id against ``gymnasium.registry``, the algorithm, its
-kwargs against the constructor's signature). Both raise :class:`ConfigError`, whose
-message is one line naming the key: ``<key>: expected ..., found ...``.
+Every key and its default is a field below (``configs/README.md`` lists them as YAML). Two
+stages check a config before anything runs: :func:`load_config` the structure (unknown keys
+with a suggestion, types, ranges), :func:`check_config` what needs imports (the env id, the
+algorithm, its kwargs against the constructor's signature). Both raise :class:`ConfigError`:
+one line, ``<key>: expected ..., found ...``.
 """
 
 from __future__ import annotations
@@ -93,6 +55,7 @@ RESERVED_ALGO_KWARGS: dict[str, str] = {
     "tensorboard_log": "logging.tensorboard",
     "_init_setup_model": "nothing (internal)",
 }
+VARIADIC = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
 # Package holding the shipped configs (``eqsb3/configs/*.yaml``; ``configs/`` links to them).
 CONFIG_PACKAGE = "eqsb3"
 CONFIG_DIR = "configs"
@@ -102,162 +65,95 @@ DEFAULT_CONFIG = "ball_eq"
 # ----------------------------------------------------------------------------- schema
 @dataclass
 class EnvConfig:
-    """The training env (the evaluation env is the same id and kwargs, with its own seed).
+    """The training env (evaluation uses the same id and kwargs, with its own seed)."""
 
-    :param id: a registered Gymnasium id; ``"module:Env-v0"`` imports ``module`` first
-    :param kwargs: keyword arguments of ``gymnasium.make``
-    :param n_envs: number of training envs
-    :param vec_env: ``dummy`` (:class:`DummyVecEnv`) or ``subproc`` (:class:`SubprocVecEnv`)
-    """
-
-    id: str = "eqsb3/BallChase-v0"
-    kwargs: dict[str, Any] = field(default_factory=dict)
-    n_envs: int = 1
-    vec_env: Literal["dummy", "subproc"] = "dummy"
+    id: str = "eqsb3/BallChase-v0"  #: a registered Gymnasium id; ``"module:Env-v0"`` imports module first
+    kwargs: dict[str, Any] = field(default_factory=dict)  #: keyword arguments of ``gymnasium.make``
+    n_envs: int = 1  #: training envs
+    vec_env: Literal["dummy", "subproc"] = "dummy"  #: DummyVecEnv or SubprocVecEnv
 
 
 @dataclass
 class AlgoConfig:
-    """The algorithm and its policy.
+    """The algorithm and its policy."""
 
-    :param name: ``eq``, ``dqn``, ``ppo``, ``a2c``, ``qrdqn`` (sb3-contrib, the ``contrib``
-        extra) or any importable ``module:Class`` of an SB3 algorithm
-    :param policy: a policy alias of the algorithm (``MlpPolicy``, ``RBFPolicy``) or
-        ``module:Class``; ``None``: ``RBFPolicy`` for EQ, ``MlpPolicy`` otherwise
-    :param kwargs: constructor kwargs of the algorithm, checked against its signature
-    :param policy_kwargs: constructor kwargs of the policy, checked against its signature
-    :param device: torch device (the policies here are tiny: ``cpu`` is the fast choice)
-    """
-
+    #: ``eq``, ``dqn``, ``ppo``, ``a2c``, ``qrdqn`` (sb3-contrib) or ``module:Class`` of an SB3 algorithm
     name: str = "eq"
+    #: a policy alias of the algorithm or ``module:Class``; None: RBFPolicy for EQ, MlpPolicy otherwise
     policy: str | None = None
-    kwargs: dict[str, Any] = field(default_factory=dict)
-    policy_kwargs: dict[str, Any] = field(default_factory=dict)
-    device: str = "cpu"
+    kwargs: dict[str, Any] = field(default_factory=dict)  #: the algorithm's constructor kwargs
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)  #: the policy's constructor kwargs
+    device: str = "cpu"  #: torch device (the policies are tiny: cpu is the fast choice)
 
 
 @dataclass
 class BudgetConfig:
-    """How long to train: training stops at whichever limit comes first.
+    """How long to train: whichever limit comes first. Training stops one step after the last
+    trial ends, so that its final transition is learned from."""
 
-    :param n_timesteps: env steps, summed over all training envs
-    :param n_episodes: trials (finished episodes summed over all training envs), the
-        paper's unit. Training stops one step after the last trial ends, so that its
-        final transition is stored and learned from (SB3 calls callbacks before that).
-    """
-
-    n_timesteps: int | None = None
-    n_episodes: int | None = 200
+    n_timesteps: int | None = None  #: env steps, summed over the training envs
+    n_episodes: int | None = 200  #: trials (episodes summed over the training envs), the paper's unit
 
 
 @dataclass
 class UnificationConfig:
-    """The unification stage of EQ (:class:`eqsb3.UnificationCallback`); EQ only.
+    """EQ's unification stage (:class:`eqsb3.UnificationCallback`); None: the callback's default."""
 
-    :param enabled: add the callback; without it EQ with the rectangular basis is Q-learning
-    :param a: weight of the KL term in the similarity (eq. 16)
-    :param b: weight of the Mahalanobis term in the similarity (eq. 16)
-    :param beta: smoothing of the S matrix (eq. 18)
-    :param threshold: unify a pair when S exceeds it (``th`` in the paper)
-    :param weight_rule: ``paper`` (eq. 23 as printed) or ``preserve``; ``None``: the
-        callback's default
-    :param count_on: when S advances: ``reward`` (non-zero reward, the paper), ``step``, ``episode``
-    :param min_basis: never merge below this many basis functions
-    :param temperature: ``T`` of the Boltzmann distributions compared by the K-L term
-        (eqs. 12-14); ``None``: the policy's own ``T`` (the paper)
-    :param gap_temperature: instead, that ``T`` as a multiple of the mean action-value gap at
-        the centres (scale-free); ``None``: off
-    :param log_figure: draw the basis allocation to TensorBoard (``eq/basis_allocation``)
-    """
-
-    enabled: bool = False
-    a: float = 1.0
-    b: float = 0.5
-    beta: float = 0.1
-    threshold: float = 0.25
-    weight_rule: Literal["paper", "preserve"] | None = None
-    count_on: Literal["reward", "step", "episode"] = "reward"
-    min_basis: int = 1
-    temperature: float | None = None
-    gap_temperature: float | None = None
-    log_figure: bool = True
+    enabled: bool = False  #: without it EQ with the rectangular basis is Q-learning
+    a: float = 1.0  #: weight of the KL term (eq. 16)
+    b: float = 0.5  #: weight of the Mahalanobis term (eq. 16)
+    beta: float = 0.1  #: smoothing of the S matrix (eq. 18)
+    threshold: float = 0.25  #: unify a pair when S exceeds it (``th``)
+    weight_rule: Literal["paper", "preserve"] | None = None  #: ``paper``: eq. 23 as printed
+    count_on: Literal["reward", "step", "episode"] = "reward"  #: when S advances (paper: non-zero reward)
+    min_basis: int = 1  #: never merge below this many basis functions
+    temperature: float | None = None  #: ``T`` of the K-L term (eqs. 12-14); None: the policy's
+    gap_temperature: float | None = None  #: that ``T`` as a multiple of the mean action-value gap
+    log_figure: bool = True  #: draw ``eq/basis_allocation`` to TensorBoard
 
 
 @dataclass
 class GrowthConfig:
-    """Growth of EQ's basis (:class:`eqsb3.Growth`, run by the unification stage); EQ only.
+    """Growth of EQ's basis (:class:`eqsb3.Growth`, run by the unification stage; beyond the paper)."""
 
-    :param enabled: insert Gaussians where the visited states are poorly covered (beyond
-        the paper); with unification disabled, the stage grows without merging
-    :param coverage: insert at x when the largest activation there is below it
-    :param error_factor: also require ``|TD error| >`` this x its running RMS (0: off)
-    :param error_beta: smoothing rate of the running mean squared TD error
-    :param max_basis: never grow beyond this many basis functions (``None``: no cap)
-    :param width: standard deviation per axis of a function inserted into an empty basis
-        (a number or a list; ``None``: from the observation bounds)
-    """
-
-    enabled: bool = False
-    coverage: float = 0.1
-    error_factor: float = 0.0
-    error_beta: float = 0.01
-    max_basis: int | None = None
-    width: float | list[float] | None = None
+    enabled: bool = False  #: insert Gaussians where visited states are poorly covered
+    coverage: float = 0.1  #: insert at x when the largest activation there is below it
+    error_factor: float = 0.0  #: also require ``|TD error| >`` this x its running RMS (0: off)
+    error_beta: float = 0.01  #: smoothing rate of the running mean squared TD error
+    max_basis: int | None = None  #: never grow beyond this many functions
+    width: float | list[float] | None = None  #: std per axis of a first function; None: from the bounds
 
 
 @dataclass
 class CheckpointConfig:
-    """Periodic checkpoints in ``<run>/checkpoints/`` (SB3's :class:`CheckpointCallback`).
-
-    :param enabled: save checkpoints
-    :param save_freq: env steps (summed over envs) between two checkpoints
-    :param save_replay_buffer: also save the replay buffer (off-policy algorithms)
-    """
+    """Periodic checkpoints in ``<run>/checkpoints/``."""
 
     enabled: bool = True
-    save_freq: int = 10_000
-    save_replay_buffer: bool = False
+    save_freq: int = 10_000  #: env steps (summed over envs) between two checkpoints
+    save_replay_buffer: bool = False  #: also save the replay buffer (off-policy algorithms)
 
 
 @dataclass
 class EvaluationConfig:
-    """The paper's protocol: mean steps to the goal over random placements.
-
-    :param enabled: evaluate during training and write ``evaluations.csv``
-    :param at_trials: evaluate after these numbers of trials (episodes over all training envs)
-    :param every_steps: also evaluate every this many env steps
-    :param n_episodes: episodes (random placements) per evaluation; the paper uses 1000
-    :param seed: seed of the evaluation env: every evaluation sees the same placements,
-        and the stochastic rule's draws are seeded with it too
-    :param rules: ``greedy`` (``deterministic=True``, as SB3's EvalCallback) and/or
-        ``stochastic`` (``deterministic=False``: the paper's Boltzmann rule, eq. 27, for EQ)
-    :param n_envs: evaluation envs stepped together (faster; results depend on it)
-    :param final: evaluate once more when training ends, unless that step was just evaluated
-    :param conditions: robustness: condition name -> env kwargs set on top of ``env.kwargs``;
-        when training ends the final model is evaluated in the nominal env and in each, by
-        every rule, into ``robustness.csv`` (:func:`eqsb3.evaluation.evaluate_conditions`)
-    """
+    """The paper's protocol (:mod:`eqsb3.evaluation`) into ``evaluations.csv``."""
 
     enabled: bool = True
+    #: evaluate after these numbers of trials
     at_trials: list[int] | None = field(default_factory=lambda: [10, 20, 30, 40, 50, 100, 150, 200])
-    every_steps: int | None = None
-    n_episodes: int = 100
-    seed: int = 12345
+    every_steps: int | None = None  #: also every this many env steps
+    n_episodes: int = 100  #: random placements per evaluation (the paper: 1000)
+    seed: int = 12345  #: seeds the placements and the stochastic rule's draws, the same every time
+    #: ``greedy`` (``deterministic=True``) and/or ``stochastic`` (for EQ the Boltzmann rule, eq. 27)
     rules: list[Literal["greedy", "stochastic"]] = field(default_factory=lambda: ["greedy", "stochastic"])
-    n_envs: int = 1
-    final: bool = True
+    n_envs: int = 1  #: evaluation envs stepped together (results depend on it)
+    final: bool = True  #: evaluate when training ends, unless that step was just evaluated
+    #: robustness: name -> env kwargs on top of ``env.kwargs``; the final model into ``robustness.csv``
     conditions: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
 class CallbacksConfig:
-    """The callbacks of a run.
-
-    :param unification: EQ's unification stage
-    :param growth: growth of EQ's basis (part of the unification stage)
-    :param checkpoint: periodic checkpoints
-    :param evaluation: the paper's evaluation protocol
-    """
+    """The callbacks of a run."""
 
     unification: UnificationConfig = field(default_factory=UnificationConfig)
     growth: GrowthConfig = field(default_factory=GrowthConfig)
@@ -267,42 +163,25 @@ class CallbacksConfig:
 
 @dataclass
 class LoggingConfig:
-    """Logging.
-
-    :param tensorboard: write TensorBoard event files into the run folder
-    :param progress_bar: ``auto`` (on in a terminal unless ``CI`` is set), ``true``, ``false``;
-        needs ``tqdm`` and ``rich`` (turned off with a notice when they are missing)
-    :param log_interval: dump ``rollout/*`` every this many episodes (off-policy: EQ, DQN,
-        QR-DQN) or rollouts (on-policy: PPO, A2C)
-    :param verbose: 0: only the trainer's own lines; 1: also SB3's tables; 2: debug
-    """
+    """Logging."""
 
     tensorboard: bool = True
+    #: ``auto``: on in a terminal unless ``CI`` is set (needs tqdm and rich)
     progress_bar: bool | Literal["auto"] = "auto"
-    log_interval: int = 1
-    verbose: int = 0
+    log_interval: int = 1  #: dump ``rollout/*`` every this many episodes (off-policy) or rollouts
+    verbose: int = 0  #: 0: the trainer's lines; 1: also SB3's tables; 2: debug
 
 
 @dataclass
 class Config:
-    """A whole training config.
+    """A whole training config."""
 
-    :param name: run-folder group under the log dir; ``None``: the config file's stem
-    :param env: the env
-    :param algo: the algorithm
-    :param budget: how long to train
-    :param seeds: one run per seed, run one after another
-    :param resume: a checkpoint ``.zip`` (or a run folder: its newest checkpoint, else its
-        model.zip) to continue training from, in a new run folder
-    :param callbacks: unification, checkpoints, evaluation
-    :param logging: logging
-    """
-
-    name: str | None = None
+    name: str | None = None  #: run-folder group under the log dir; None: the config file's stem
     env: EnvConfig = field(default_factory=EnvConfig)
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
-    seeds: list[int] = field(default_factory=lambda: [0])
+    seeds: list[int] = field(default_factory=lambda: [0])  #: one run per seed, one after another
+    #: a checkpoint ``.zip`` (or a run folder: its newest checkpoint, else model.zip) to continue from
     resume: str | None = None
     callbacks: CallbacksConfig = field(default_factory=CallbacksConfig)
     logging: LoggingConfig = field(default_factory=LoggingConfig)
@@ -317,7 +196,7 @@ def to_dict(config: Config) -> dict[str, Any]:
 
 
 def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
-    """Build and check the structure of a config from plain data.
+    """Build a config from plain data and check its structure and ranges.
 
     :raises ConfigError: on an unknown key, a wrong type or a value out of range
     """
@@ -329,11 +208,7 @@ def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
 
 
 def _check_values(config: Config) -> None:
-    """Range checks that the types alone cannot express.
-
-    :raises ConfigError: on the first value out of range
-    """
-
+    """Range checks that the types alone cannot express."""
     check_folder_name("name", config.name)
     check_positive("env.n_envs", config.env.n_envs, allow_none=False)
     check_positive("budget.n_timesteps", config.budget.n_timesteps)
@@ -349,9 +224,8 @@ def _check_values(config: Config) -> None:
     check_positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)
     check_positive("callbacks.evaluation.n_envs", ev.n_envs, allow_none=False)
     check_positive("callbacks.evaluation.every_steps", ev.every_steps)
-    if ev.at_trials is not None:
-        for i, n in enumerate(ev.at_trials):
-            check_positive(f"callbacks.evaluation.at_trials[{i}]", n, allow_none=False)
+    for i, n in enumerate(ev.at_trials or ()):
+        check_positive(f"callbacks.evaluation.at_trials[{i}]", n, allow_none=False)
     if not ev.rules or len(set(ev.rules)) != len(ev.rules):
         raise ConfigError(
             "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
@@ -383,13 +257,12 @@ def packaged_configs() -> dict[str, Path]:
 
 
 def find_config(path_or_name: str | None) -> Path:
-    """Resolve ``--config``: a YAML file, or the name of a shipped config (``ball_eq``).
+    """Resolve ``--config``: a YAML file, or a shipped config's name (None: ``ball_eq``).
 
-    :raises ConfigError: when neither a file nor a shipped config of that name exists
+    :raises ConfigError: when there is neither
     """
     shipped = packaged_configs()
-    if path_or_name is None:
-        path_or_name = DEFAULT_CONFIG
+    path_or_name = DEFAULT_CONFIG if path_or_name is None else path_or_name
     path = Path(path_or_name)
     if path.is_file():
         return path
@@ -409,21 +282,18 @@ def load_config(
     seeds: Sequence[int] | None = None,
     resume: str | None = None,
 ) -> Config:
-    """Load a config file, apply ``--set`` overrides and check its structure.
+    """Load a config file, apply ``--set`` overrides, ``--seed`` and ``--resume``, check its structure.
 
-    :param path_or_name: a YAML file or a shipped config's name; ``None``: ``ball_eq``, or
-        with ``resume`` the config.yaml of the run the checkpoint belongs to
-    :param overrides: ``KEY=VALUE`` strings (``--set``)
-    :param seeds: replaces ``seeds`` (``--seed``)
-    :param resume: sets ``resume`` (``--resume``)
-    :return: the config (not yet checked against the registry: see :func:`check_config`)
+    :param path_or_name: a YAML file or a shipped config's name; None: ``ball_eq``, or with
+        ``resume`` the config.yaml of the checkpoint's run
+    :return: the config (:func:`check_config` does the checks that need imports)
     :raises ConfigError: on any problem
     """
     from_run = path_or_name is None and resume is not None
     path = run_config_of(resume) if from_run and resume is not None else find_config(path_or_name)
     data = read_yaml(path)
     for key, tool in (("configs", "eqsb3.sweep"), ("space", "eqsb3.tune")):
-        if isinstance(data, dict) and key in data:
+        if key in data:
             raise ConfigError(key, f"expected a training config, found a {tool} config: run python -m {tool}")
     data = apply_overrides(data, overrides)
     if seeds is not None:
@@ -449,13 +319,9 @@ def resolve_resume(path: str) -> Path:
     if p.is_file() and p.suffix == ".zip":
         return p
     if p.is_dir():
-        checkpoints = sorted(
-            (c for c in (p / "checkpoints").glob("*_steps.zip") if c.with_suffix(".json").is_file()),
-            key=lambda c: _steps_of(c.name),
-            reverse=True,
-        )
-        if checkpoints:
-            return checkpoints[0]
+        complete = [c for c in (p / "checkpoints").glob("*_steps.zip") if c.with_suffix(".json").is_file()]
+        if complete:
+            return max(complete, key=lambda c: _steps_of(c.name))
         if (p / "model.zip").is_file():
             return p / "model.zip"
     raise ConfigError("resume", f"expected a model .zip or a run folder with one, found {path!r}")
@@ -492,15 +358,13 @@ def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
     """
     from stable_baselines3.common.base_class import BaseAlgorithm
 
-    target = ALGORITHMS.get(name)
-    if target is None:
-        if ":" not in name:
-            raise ConfigError(
-                "algo.name",
-                f"expected one of {', '.join(ALGORITHMS)} or module:Class"
-                f"{suggest(name.lower(), list(ALGORITHMS))}, found {name!r}",
-            )
-        target = name
+    if name not in ALGORITHMS and ":" not in name:
+        raise ConfigError(
+            "algo.name",
+            f"expected one of {', '.join(ALGORITHMS)} or module:Class"
+            f"{suggest(name.lower(), list(ALGORITHMS))}, found {name!r}",
+        )
+    target = ALGORITHMS.get(name, name)
     cls = _import_object(target, "algo.name")
     if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
         raise ConfigError("algo.name", f"expected an SB3 algorithm class (a BaseAlgorithm), found {target!r}")
@@ -529,10 +393,7 @@ def _import_object(target: str, key: str) -> Any:
 
 
 def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
-    """The policy class of ``algo.policy``.
-
-    :raises ConfigError: when it is unknown
-    """
+    """The policy class of ``algo.policy``: an alias of the algorithm or ``module:Class``."""
     aliases = getattr(algo_cls, "policy_aliases", {})
     if name in aliases:
         return aliases[name]
@@ -546,45 +407,23 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
 
 
 def default_policy(algo_cls: type[BaseAlgorithm]) -> str:
-    """The policy used when ``algo.policy`` is null: ``RBFPolicy`` if the algorithm has
-    it, else ``MlpPolicy``.
-    """
-    aliases = getattr(algo_cls, "policy_aliases", {})
-    return "RBFPolicy" if "RBFPolicy" in aliases else "MlpPolicy"
-
-
-def _parameter_names(cls_or_func: Any, skip: Sequence[str]) -> list[str] | None:
-    """Keyword names a class (following ``**kwargs`` up its bases) or callable accepts."""
-    funcs = (
-        [c.__init__ for c in cls_or_func.__mro__ if "__init__" in vars(c)]
-        if isinstance(cls_or_func, type)
-        else [cls_or_func]
-    )
-    names: list[str] = []
-    for func in funcs:
-        try:
-            params = inspect.signature(func).parameters
-        except (TypeError, ValueError):  # pragma: no cover - builtins without a signature
-            return None
-        names += [
-            n
-            for n, p in params.items()
-            if n not in ("self", *skip)
-            and p.kind not in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
-        ]
-        if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-            return names
-    return None
+    """The policy when ``algo.policy`` is null: ``RBFPolicy`` if the algorithm has it, else ``MlpPolicy``."""
+    return "RBFPolicy" if "RBFPolicy" in getattr(algo_cls, "policy_aliases", {}) else "MlpPolicy"
 
 
 def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[str]) -> None:
-    """Check keyword names against a class's constructor (following ``**kwargs`` to its bases).
+    """Check keyword names against a class's constructor, following ``**kwargs`` up its bases.
 
     :raises ConfigError: on a name the constructor does not take
     """
-    names = _parameter_names(cls, skip)
-    if names is None:
-        return
+    names: list[str] = []
+    for init in [c.__init__ for c in cls.__mro__ if "__init__" in vars(c)]:  # type: ignore[misc]
+        params = inspect.signature(init).parameters
+        names += [n for n, p in params.items() if n not in ("self", *skip) and p.kind not in VARIADIC]
+        if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+            break
+    else:
+        return  # **kwargs all the way up: anything goes
     for name in kwargs:
         if name not in names:
             raise ConfigError(
@@ -593,31 +432,22 @@ def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[st
             )
 
 
-def _is_eq(algo_cls: type) -> bool:
-    """Whether ``algo_cls`` is EQ or a subclass (False when eqsb3.eq is unavailable)."""
-    try:
-        from eqsb3.eq import EQ
-    except ImportError:
-        return False
-    return issubclass(algo_cls, EQ)
-
-
 def check_config(config: Config) -> Config:
     """Check what needs imports, and fill in ``algo.policy`` when it is null.
 
-    Checks the env id against ``gymnasium.registry`` (after importing :mod:`eqsb3`, which
-    registers the paper's tasks), makes the env once with its kwargs, resolves the
-    algorithm and its policy, checks ``algo.kwargs`` and ``algo.policy_kwargs`` against the
-    constructors' signatures, and that unification is used with EQ only.
+    The env id against ``gymnasium.registry`` (after importing :mod:`eqsb3`), the env made
+    once with its kwargs (and each robustness condition), the algorithm and its policy,
+    ``algo.kwargs`` and ``algo.policy_kwargs`` against the constructors' signatures, and that
+    unification and growth are used with EQ's Gaussians only.
 
-    :param config: a structurally valid config (from :func:`load_config`)
-    :return: the same config, with ``algo.policy`` resolved (modified in place too)
+    :return: the same config, with ``algo.policy`` resolved (in place too)
     :raises ConfigError: on the first problem
     """
     import gymnasium as gym
     from gymnasium.envs.registration import registry
 
     import eqsb3  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)
+    from eqsb3.eq import EQ
 
     env_id = config.env.id
     module_name, sep, bare_id = env_id.rpartition(":")
@@ -662,22 +492,17 @@ def check_config(config: Config) -> Config:
     if config.algo.policy is None:
         config.algo.policy = default_policy(algo_cls)
     policy_cls = resolve_policy(algo_cls, config.algo.policy)
-    _check_kwargs(
-        "algo.policy_kwargs",
-        policy_cls,
-        config.algo.policy_kwargs,
-        skip=("observation_space", "action_space", "lr_schedule"),
-    )
-    if config.callbacks.unification.enabled and not _is_eq(algo_cls):
-        raise ConfigError(
-            "callbacks.unification.enabled",
-            f"expected false for algo {config.algo.name!r} (unification needs EQ), found true",
-        )
-    if config.callbacks.unification.enabled and config.algo.policy_kwargs.get("basis") == "rectangular":
-        raise ConfigError(
-            "callbacks.unification.enabled",
-            "expected false with algo.policy_kwargs.basis 'rectangular' (only Gaussians merge), found true",
-        )
+    skip = ("observation_space", "action_space", "lr_schedule")
+    _check_kwargs("algo.policy_kwargs", policy_cls, config.algo.policy_kwargs, skip=skip)
+    for stage, verb in (("unification", "merge"), ("growth", "grow")):
+        key, enabled = f"callbacks.{stage}.enabled", getattr(config.callbacks, stage).enabled
+        if enabled and not issubclass(algo_cls, EQ):
+            raise ConfigError(
+                key, f"expected false for algo {config.algo.name!r} ({stage} needs EQ), found true"
+            )
+        if enabled and config.algo.policy_kwargs.get("basis") == "rectangular":
+            basis = "algo.policy_kwargs.basis 'rectangular'"
+            raise ConfigError(key, f"expected false with {basis} (only Gaussians {verb}), found true")
     if config.resume is not None:
         resolve_resume(config.resume)
     return config

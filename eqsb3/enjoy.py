@@ -6,15 +6,11 @@
     python -m eqsb3.enjoy --run RUN --episodes 20 --stochastic --seed 3
     python -m eqsb3.enjoy --run RUN --episodes 3 --video ball.gif     # or ball.mp4
 
-The model class comes from the run's config.yaml (``algo.name``), the env from its
-``env.id`` and ``env.kwargs``. The episodes are measured by the same protocol as training's
-evaluations (:mod:`eqsb3.evaluation`): ``--deterministic`` (the default) is the greedy rule,
-``--stochastic`` the algorithm's own draw (for EQ the Boltzmann rule of eq. 27), seeded.
-A model file that cannot be read (truncated, corrupted, or an EQ model holding a pickle:
-``EQ.load`` never unpickles unless ``--allow-pickle`` is given) is reported as one line
-naming the file, exit status 2. ``--video`` records the envs' ``rgb_array`` rendering
-with imageio (the ``video`` extra: ``pip install 'eqsb3[video]'``; ``.mp4`` also needs its
-``imageio-ffmpeg``).
+The model class and the env come from the run's config.yaml; the episodes are measured by
+training's protocol (:mod:`eqsb3.evaluation`), greedy or ``--stochastic`` (EQ: eq. 27),
+seeded. A model file that cannot be read (or an EQ model holding a pickle, without
+``--allow-pickle``) is one line naming the file, exit status 2. ``--video`` records the
+``rgb_array`` rendering with imageio (``pip install 'eqsb3[video]'``; .mp4: imageio-ffmpeg).
 """
 
 from __future__ import annotations
@@ -24,47 +20,24 @@ import importlib.util
 import math
 import sys
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
-from typing import Any
 
-import gymnasium as gym
 import numpy as np
+from gymnasium.wrappers import RenderCollection
 
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm
 from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate, make_eval_env
+from eqsb3.schema import one_line
 from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.enjoy"
 VIDEO_FORMATS = (".gif", ".mp4")
 
 
-class FrameRecorder(gym.Wrapper):
-    """Keeps the ``rgb_array`` frame after every reset and step, one list per episode.
-
-    :param env: an env made with ``render_mode="rgb_array"``
-    """
-
-    def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
-        self.episodes: list[list[np.ndarray]] = []
-
-    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        self.episodes.append([np.asarray(self.env.render())])
-        return obs, info
-
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        result = self.env.step(action)
-        self.episodes[-1].append(np.asarray(self.env.render()))
-        return result  # type: ignore[return-value]
-
-
 def check_video_support(path: str) -> None:
-    """Check that ``--video PATH`` can be written, before anything runs.
-
-    :raises ConfigError: on an unknown extension or a missing imageio (the ``video`` extra)
-    """
+    """:raises ConfigError: when ``--video PATH`` has another extension or imageio is missing"""
     suffix = Path(path).suffix.lower()
     if suffix not in VIDEO_FORMATS:
         raise ConfigError("--video", f"expected a .gif or .mp4 file, found {path!r}")
@@ -96,10 +69,7 @@ def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> Non
 
 
 def load_run(run_dir: str | Path) -> Config:
-    """The config of a run folder.
-
-    :raises ConfigError: when it is not a run folder
-    """
+    """The config of a run folder (:raises ConfigError: when it has none)."""
     path = Path(run_dir) / "config.yaml"
     if not path.is_file():
         raise ConfigError("--run", f"expected a run folder with a config.yaml, found {str(run_dir)!r}")
@@ -115,19 +85,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--model", help="the model file (default: <run>/model.zip; a checkpoint works too)")
     parser.add_argument("--episodes", type=int, default=5, help="episodes to run (default: 5)")
     rule = parser.add_mutually_exclusive_group()
-    rule.add_argument(
-        "--deterministic",
-        dest="deterministic",
-        action="store_true",
-        default=True,
-        help="greedy actions (default)",
-    )
-    rule.add_argument(
-        "--stochastic",
-        dest="deterministic",
-        action="store_false",
-        help="the algorithm's stochastic rule (EQ: Boltzmann, eq. 27), seeded",
-    )
+    rule.add_argument("--deterministic", action="store_true", default=True, help="greedy actions (default)")
+    help_stochastic = "the algorithm's stochastic rule (EQ: Boltzmann, eq. 27), seeded"
+    rule.add_argument("--stochastic", dest="deterministic", action="store_false", help=help_stochastic)
     parser.add_argument("--seed", type=int, default=0, help="seed of the placements and draws (default: 0)")
     parser.add_argument("--video", metavar="FILE", help="record the episodes to a .gif or .mp4 file")
     parser.add_argument("--fps", type=int, default=10, help="video frames per second (default: 10)")
@@ -141,8 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m eqsb3.enjoy`` (exit status 2 on a usage error or a model file that
-    cannot be read)."""
+    """Entry point of ``python -m eqsb3.enjoy`` (exit status 2 on a usage error or an unreadable model)."""
     args = build_parser().parse_args(argv)
     try:
         if args.episodes < 1:
@@ -164,21 +123,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         extra = {"allow_pickle": True} if args.allow_pickle and issubclass(algo_cls, EQ) else {}
         model = algo_cls.load(model_path, device=config.algo.device, **extra)
     except LOAD_ERRORS as exc:
-        text = " ".join(str(exc).split()) or type(exc).__name__
+        text = one_line(exc)
         if not text.startswith(str(model_path)):
             text = f"{model_path}: {text}"
         print(f"{PROG}: error: --model: expected a readable model file, found {text}", file=sys.stderr)
         return 2
-    wrapper = FrameRecorder if args.video is not None else None
+    wrapper = partial(RenderCollection, pop_frames=False, reset_clean=False) if args.video else None
     env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
     rule = "greedy" if args.deterministic else "stochastic"
     try:
         result = evaluate(model, env, n_episodes=args.episodes, rule=rule, seed=args.seed)
-        frames: list[np.ndarray] = []
-        if args.video is not None:
-            recorder = env.envs[0]  # type: ignore[attr-defined]
-            for episode in recorder.episodes[: args.episodes]:  # the last reset starts an unplayed one
-                frames.extend(episode)
+        # every reset and step (make_vec_env renders rgb_array), but the last reset's: an unplayed episode
+        frames: list[np.ndarray] = env.envs[0].render()[:-1] if args.video else []  # type: ignore[attr-defined]
     finally:
         env.close()
     success = "" if math.isnan(result.success_rate) else f", success {100 * result.success_rate:.0f}%"

@@ -1,34 +1,16 @@
-"""The paper's evaluation protocol: average steps to the goal after N trials.
+"""The paper's evaluation protocol: average steps to the goal after N trials (section 3).
 
-Section 3 of the paper measures "average steps to get the ball" after 10, 20, ... 200
-trials, each point over many random ball placements. Here:
-
-* :func:`evaluate` runs a model for ``n_episodes`` episodes (random placements) of an
-  evaluation env seeded with ``seed``, by one *action rule*:
-
-  - ``greedy``: ``predict(deterministic=True)``, what users and SB3's ``EvalCallback`` do;
-  - ``stochastic``: ``predict(deterministic=False)``; for EQ that is the paper's
-    Boltzmann rule (eq. 27), for DQN epsilon-greedy, for PPO/A2C a draw from the policy.
-    The draws are seeded with ``seed`` (Python, NumPy and torch global generators and the
-    model's action space), and the generators' states are restored afterwards, so an
-    evaluation never changes the course of training.
-
-  It is built on SB3's :func:`~stable_baselines3.common.evaluation.evaluate_policy`
-  (``return_episode_rewards=True`` gives each episode's length from its ``Monitor``) and
-  reads success from ``info["is_success"]`` at the end of each episode.
-* **Steps to the goal** of an episode is its length when it succeeded. A failed episode
-  counts as the env's time limit (``max_episode_steps``) whatever its length: the agent
-  did not reach the goal within the limit, and an early failure must not look faster
-  than a late success. For the ball task a failure only ends at the time limit, so this
-  is simply the episode length there. When the env reports no ``is_success`` at all,
-  steps to the goal is the episode length and the success rate is NaN.
-* Every evaluation reseeds the evaluation env with the same ``seed``: all evaluations
-  (every point of a curve, every algorithm, every training seed) see the same
-  placements, which makes the comparisons paired.
-* :func:`evaluate_conditions` evaluates a model (or a scripted policy) in the training env
-  and in variants of it (sensor noise, another field of view, ...): the robustness test.
-* The callbacks that run this protocol during training (``TrialEvalCallback``,
-  ``RobustnessCallback``) are in :mod:`eqsb3.callbacks`.
+:func:`evaluate` runs ``n_episodes`` episodes (random placements) of an evaluation env
+seeded with ``seed``, through SB3's :func:`~stable_baselines3.common.evaluation.evaluate_policy`,
+by one *action rule*: ``greedy`` (``deterministic=True``, as SB3's ``EvalCallback``) or
+``stochastic`` (``deterministic=False``: EQ's Boltzmann rule, eq. 27, DQN's epsilon-greedy,
+a draw from PPO's policy), its draws seeded and the generators restored afterwards, so an
+evaluation never changes the course of training. **Steps to the goal** of an episode is its
+length when it succeeded (``info["is_success"]``) and the env's time limit when it failed,
+so an early failure never looks faster than a late success; without ``is_success`` it is
+the length and the success rate is NaN. Every evaluation sees the same placements (paired
+comparisons). :func:`evaluate_conditions` is the robustness test: the training env and
+variants of it. The callbacks running this during training are in :mod:`eqsb3.callbacks`.
 """
 
 from __future__ import annotations
@@ -38,7 +20,7 @@ import json
 import math
 import random
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -54,17 +36,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 Rule = Literal["greedy", "stochastic"]
 RULES: tuple[str, ...] = ("greedy", "stochastic")
 CSV_FIELDS: tuple[str, ...] = (
-    "trials",
-    "timesteps",
-    "rule",
-    "n_episodes",
-    "mean_steps_to_goal",
-    "std_steps_to_goal",
-    "success_rate",
-    "mean_reward",
-    "std_reward",
-    "mean_episode_length",
-)
+    "trials", "timesteps", "rule", "n_episodes", "mean_steps_to_goal", "std_steps_to_goal", "success_rate",
+    "mean_reward", "std_reward", "mean_episode_length",
+)  # fmt: skip
 ROBUSTNESS_FIELDS: tuple[str, ...] = ("condition", "env_kwargs", *CSV_FIELDS)
 
 
@@ -82,13 +56,11 @@ class EvaluationResult:
 
     @property
     def n_episodes(self) -> int:
-        """Number of episodes evaluated."""
         return len(self.episode_lengths)
 
     @property
     def steps_to_goal(self) -> np.ndarray:
-        """Steps to the goal per episode: the length of a success, the time limit for a
-        failure (see the module docstring)."""
+        """Per episode: the length of a success, the time limit for a failure."""
         lengths = self.episode_lengths.astype(np.float64)
         if self.successes is None or self.time_limit is None:
             return lengths
@@ -96,20 +68,16 @@ class EvaluationResult:
 
     @property
     def mean_steps_to_goal(self) -> float:
-        """Mean steps to the goal over the episodes."""
         return float(np.mean(self.steps_to_goal))
 
     @property
     def std_steps_to_goal(self) -> float:
-        """Standard deviation of steps to the goal over the episodes."""
         return float(np.std(self.steps_to_goal))
 
     @property
     def success_rate(self) -> float:
         """Fraction of successful episodes (NaN when the env reports no success)."""
-        if self.successes is None:
-            return math.nan
-        return float(np.mean(self.successes))
+        return math.nan if self.successes is None else float(np.mean(self.successes))
 
     @property
     def mean_reward(self) -> float:
@@ -171,13 +139,9 @@ def time_limit_of(env: VecEnv) -> int | None:
 
 @contextmanager
 def seeded_rngs(seed: int, model: Any = None) -> Iterator[None]:
-    """Seed every generator an action draw may use, and put them back on exit, so that what
-    runs inside is reproducible and leaves training's random streams untouched.
-
-    Seeded: Python's, NumPy's and torch's global generators, ``model.action_space`` (DQN's
-    random actions) and a NumPy ``Generator`` held by the policy as ``policy.rng`` (EQ's
-    Boltzmann draws, eq. 27), which is swapped for a fresh seeded one and restored after.
-    """
+    """Seed every generator an action draw may use and restore them on exit: Python's, NumPy's
+    and torch's global ones, ``model.action_space`` (DQN's random actions) and a ``policy.rng``
+    NumPy Generator (EQ's Boltzmann draws, eq. 27), swapped for a fresh seeded one."""
     py_state, np_state, torch_state = random.getstate(), np.random.get_state(), torch.get_rng_state()
     space = getattr(model, "action_space", None)
     space_state = space.np_random.bit_generator.state if isinstance(space, gym.spaces.Space) else None
@@ -212,13 +176,9 @@ def evaluate(
     """Evaluate a model by the paper's protocol (see the module docstring).
 
     :param model: anything with SB3's ``predict`` (an algorithm or a policy)
-    :param env: the evaluation env, Monitor-wrapped (as :func:`make_eval_env` makes it);
-        a plain ``gym.Env`` is wrapped in a :class:`DummyVecEnv`
-    :param n_episodes: episodes (random placements)
-    :param rule: ``greedy`` (``deterministic=True``) or ``stochastic`` (``deterministic=False``)
-    :param seed: reseeds the env (placements) and the random draws; ``None`` continues the
-        env's and generators' current streams
-    :return: the per-episode outcome
+    :param env: the evaluation env, Monitor-wrapped (:func:`make_eval_env`); a ``gym.Env`` is
+        wrapped in a :class:`DummyVecEnv`
+    :param seed: reseeds the env (placements) and the draws; None continues their streams
     """
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
@@ -235,23 +195,13 @@ def evaluate(
                 seen_success_key = True
             successes.append(bool(flag))
 
-    def run() -> tuple[list[float], list[int]]:
+    with nullcontext() if seed is None else seeded_rngs(seed, model):
         if seed is not None:
             env.seed(seed)
-        return evaluate_policy(  # type: ignore[return-value]
-            model,
-            env,
-            n_eval_episodes=n_episodes,
-            deterministic=rule == "greedy",
-            return_episode_rewards=True,
-            callback=on_step,
-        )
-
-    if seed is None:
-        rewards, lengths = run()
-    else:
-        with seeded_rngs(seed, model):
-            rewards, lengths = run()
+        rewards, lengths = evaluate_policy(
+            model, env, n_eval_episodes=n_episodes, deterministic=rule == "greedy",
+            return_episode_rewards=True, callback=on_step,
+        )  # fmt: skip
     return EvaluationResult(
         rule=rule,
         episode_lengths=np.asarray(lengths, dtype=np.int64),
@@ -307,15 +257,9 @@ def evaluate_conditions(
     """:func:`evaluate_rules` in the nominal env and in each condition (the robustness test).
 
     :param model: anything with SB3's ``predict`` (a model, a :class:`FunctionPolicy`)
-    :param env_id: the env id
-    :param env_kwargs: the nominal env's kwargs
     :param conditions: condition name -> kwargs set on top of ``env_kwargs``
-    :param n_episodes: episodes per condition and rule
-    :param rules: the action rules
     :param seed: the evaluation seed (the same placements in every condition)
-    :param n_envs: evaluation envs stepped together
-    :param trials: the ``trials`` column
-    :param timesteps: the ``timesteps`` column
+    :param trials: the ``trials`` column (and ``timesteps`` its own)
     :return: rows with the keys of :data:`ROBUSTNESS_FIELDS`, ``nominal`` first
     """
     rows = []

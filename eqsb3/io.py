@@ -68,20 +68,27 @@ def write_csv(
 
 
 @contextmanager
-def deferred_sigint() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) until the block is done, then deliver it to the handler that
-    was in place (by default Python's, which raises ``KeyboardInterrupt``).
-
-    Outside the main thread (where signal handlers cannot be set) it does nothing.
-    """
+def handling_sigint(handler: Any) -> Iterator[None]:
+    """``handler`` for SIGINT (Ctrl-C) within the block, the previous one restored after; outside
+    the main thread (where signal handlers cannot be set: a Ray trial, a thread pool) nothing."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    previous = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
+def deferred_sigint() -> Iterator[None]:
+    """Hold a Ctrl-C until the block is done, then deliver it to the handler that was in place
+    (by default Python's, which raises ``KeyboardInterrupt``)."""
+    received: list[int] = []
+    try:
+        with handling_sigint(lambda signum, frame: received.append(signum)):
+            yield
+    finally:
         if received:
             signal.raise_signal(signal.SIGINT)

@@ -1,18 +1,12 @@
 """Typed YAML -> dataclasses, with one-line errors: the machinery under every config of eqsb3.
 
-The trainer's config (:mod:`eqsb3.config`), a sweep (:mod:`eqsb3.sweep`) and a tune config
-(:mod:`eqsb3.tune`) are dataclasses whose type hints are the schema. :func:`build` checks a
-mapping parsed from YAML against them: an unknown key gets the closest known one as a
-suggestion, a wrong type says what was expected and what was found, and every problem is a
-:class:`ConfigError` whose message is one line, ``<dotted key>: <expected ..., found ...>``.
-``--set KEY=VALUE`` overrides (:func:`apply_overrides`) are applied to the raw mapping first,
-so a typo'd override is reported exactly like one written in the file.
-
-Why not pydantic or cattrs: both were measured against this (see the README's design
-notes): their errors are several lines with the library's own vocabulary and need an adapter
-of about the same size to read as one line with a suggestion, pydantic accepts ``"3"`` for an
-integer unless made strict, and either adds a compiled dependency; the checks here are about
-120 lines.
+The trainer's, a sweep's and a tune config are dataclasses whose type hints are the schema.
+:func:`build` checks a mapping parsed from YAML against them: an unknown key gets the closest
+known one as a suggestion, a wrong type says what was expected and what was found, each as a
+one-line :class:`ConfigError`, ``<dotted key>: expected ..., found ...``. ``--set`` overrides
+(:func:`apply_overrides`) go into the raw mapping first, so a typo there reads the same.
+Not pydantic or cattrs: their errors are several lines in their own vocabulary (an adapter
+to one line is as long as these checks), and pydantic takes ``"3"`` for an integer unless strict.
 """
 
 from __future__ import annotations
@@ -89,7 +83,7 @@ def one_line(exc: BaseException) -> str:
 
 # ----------------------------------------------------------------------------- checking
 def convert(value: Any, tp: Any, key: str) -> Any:
-    """Check ``value`` against the type hint ``tp`` and return it converted.
+    """``value`` checked against the type hint ``tp`` and converted.
 
     :raises ConfigError: when the value does not fit
     """
@@ -138,12 +132,8 @@ def convert(value: Any, tp: Any, key: str) -> Any:
 
 
 def build(cls: type, data: Any, prefix: str = "") -> Any:
-    """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
+    """Build the dataclass ``cls`` from a mapping whose dotted key is ``prefix`` (``""``: the top).
 
-    :param cls: a schema dataclass
-    :param data: the mapping parsed from YAML
-    :param prefix: dotted key of this section (``""`` for the top level)
-    :return: an instance of ``cls``
     :raises ConfigError: on an unknown key or a value of the wrong type
     """
     if not isinstance(data, dict):
@@ -161,10 +151,7 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
 
 
 def check_positive(key: str, value: int | None, allow_none: bool = True) -> None:
-    """A count must be a positive integer (or null where ``allow_none``).
-
-    :raises ConfigError: otherwise
-    """
+    """:raises ConfigError: unless ``value`` is a positive integer (or null where ``allow_none``)"""
     if value is None and allow_none:
         return
     if value is None or value < 1:
@@ -172,26 +159,20 @@ def check_positive(key: str, value: int | None, allow_none: bool = True) -> None
 
 
 def check_folder_name(key: str, name: str | None) -> None:
-    """A name that becomes a folder: non-empty, no ``/``, not ``.`` or ``..``.
-
-    :raises ConfigError: otherwise
-    """
+    """:raises ConfigError: unless ``name`` can be a folder: non-empty, no ``/``, not ``.`` or ``..``"""
     if not name or "/" in name or name in {".", ".."}:
         raise ConfigError(key, f"expected a folder name without '/', found {describe_value(name)}")
 
 
 def check_seeds(key: str, seeds: Sequence[int]) -> None:
-    """Seeds: a non-empty list of distinct non-negative integers.
-
-    :raises ConfigError: otherwise
-    """
+    """:raises ConfigError: unless ``seeds`` is a non-empty list of distinct non-negative integers"""
     if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
         raise ConfigError(key, f"expected distinct non-negative integers, found {list(seeds)}")
 
 
 # ----------------------------------------------------------------------------- YAML and overrides
 def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
-    """Read a YAML mapping.
+    """Read a YAML mapping (an empty file is ``{}``).
 
     :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
     """
@@ -265,14 +246,9 @@ def format_override(key: str, value: Any) -> str:
 
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
-    """Apply ``--set`` overrides to raw config data (before the schema checks them).
+    """Apply ``KEY=VALUE`` overrides in order to a copy of raw config data, creating missing
+    mappings (the schema then reports an unknown key as if it were in the file).
 
-    Missing intermediate mappings are created, so an unknown key (``algo.nme=...``) is
-    reported by the schema exactly like one written in the file.
-
-    :param data: raw config mapping (not modified)
-    :param overrides: ``KEY=VALUE`` strings, applied in order
-    :return: a new mapping with the overrides applied
     :raises ConfigError: on a malformed override or one that goes through a non-mapping
     """
     data = copy.deepcopy(data)

@@ -7,34 +7,18 @@
     python -m eqsb3.train --config ball_eq --seed 0 1 2 --set budget.n_episodes=50 --log-dir runs
     python -m eqsb3.train --resume runs/ball_eq/eq_seed0_20250101-120000/checkpoints/model_5000_steps.zip
 
-Each run (one per seed, one after another) gets a folder
-``<log-dir>/<config name>/<algo>_seed<N>_<timestamp>/`` holding::
+Each seed runs in ``<log-dir>/<config name>/<algo>_seed<N>_<timestamp>/``: ``config.yaml``
+(the resolved config; re-run it with ``--config``), ``status.json`` (running / completed /
+interrupted / failed), TensorBoard events, ``progress.csv``, ``evaluations.csv``,
+``model.zip``, for EQ with unification ``unification.npz``, and ``checkpoints/``.
 
-    config.yaml        the resolved config of this run (seeds: [N]); re-run it with --config
-    status.json        running / completed / interrupted / failed, steps, trials, final evaluation
-    events.out.tfevents.*   TensorBoard (rollout/*, eval/*, eq/*, train/*, time/*)
-    progress.csv       the same scalars as CSV (SB3's logger)
-    evaluations.csv    the paper's protocol per evaluation and action rule (see eqsb3.evaluation)
-    model.zip          the final model (also written on Ctrl-C)
-    unification.npz    EQ with unification: the S matrix (UnificationCallback.save)
-    checkpoints/       model_<steps>_steps.zip (+ .json with the trial count, + unification)
-
-``--resume CHECKPOINT`` (the same as ``--set resume=CHECKPOINT``) continues training from a
-checkpoint (or a run folder: its newest checkpoint, else its model.zip) in a new run
-folder, with that run's config.yaml unless ``--config`` is given; the step and trial
-counters, the TensorBoard x axis and the budget continue from the checkpoint. A checkpoint
-holds every step it counts (see :class:`~eqsb3.callbacks.RunCheckpointCallback`); the
-resumed run starts from a reset env, and its env and action draws are seeded from
-``(seed, steps done)``: fresh streams, not a replay of the run's start, and the same ones
-every time that checkpoint is resumed. A model or checkpoint that cannot be read (truncated,
-corrupted, or holding a pickle EQ refuses to run) is reported as one line naming the file,
-exit status 2.
-
-Config errors are reported before anything runs as one line on stderr,
-``eqsb3.train: error: <key>: <what was expected, what was found>``, with exit status 2.
-Ctrl-C stops training at the end of the current step (a second Ctrl-C aborts at once),
-saves model.zip and marks the run ``interrupted`` in status.json; the exit status is then
-130. ``--resume <run>/model.zip`` continues it with every step learned exactly once.
+``--resume`` continues from a checkpoint (or a run folder: its newest complete checkpoint,
+else its model.zip) in a new run folder, with that run's config.yaml unless ``--config`` is
+given; steps, trials, the TensorBoard x axis and the budget go on from the checkpoint, whose
+env and action draws are seeded from ``(seed, steps done)``. Config errors and unreadable
+model files are one line on stderr, ``eqsb3.train: error: <key>: ...``, exit status 2.
+Ctrl-C stops at the end of the current step (twice: at once), saves model.zip, marks the
+run ``interrupted`` and exits with 130.
 """
 
 from __future__ import annotations
@@ -50,9 +34,8 @@ import os
 import shutil
 import signal
 import sys
-import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -86,7 +69,8 @@ from eqsb3.config import (
     resolve_resume,
 )
 from eqsb3.evaluation import EvaluationResult, make_eval_env, time_limit_of
-from eqsb3.io import write_json_atomic, write_text_atomic
+from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
+from eqsb3.schema import one_line
 from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.train"
@@ -96,26 +80,16 @@ EXIT_INTERRUPTED = 130
 
 @dataclasses.dataclass
 class RunResult:
-    """What one run left behind.
-
-    :param run_dir: the run folder
-    :param status: ``completed`` or ``interrupted``
-    :param timesteps: env steps trained (including those before a resume)
-    :param trials: trials (episodes over all envs) trained
-    :param evaluations: the last evaluation by rule (empty without evaluation)
-    :param evaluated_after: trials trained at that evaluation
-    :param n_basis: EQ's number of basis functions at the end (``None`` for other algorithms)
-    :param wall_time: seconds spent in this run
-    """
+    """What one run left behind."""
 
     run_dir: Path
-    status: str
-    timesteps: int
-    trials: int
-    evaluations: dict[str, EvaluationResult]
-    evaluated_after: int | None
-    n_basis: int | None
-    wall_time: float
+    status: str  #: ``completed`` or ``interrupted``
+    timesteps: int  #: env steps trained (including those before a resume)
+    trials: int  #: trials (episodes over all envs) trained
+    evaluations: dict[str, EvaluationResult]  #: the last evaluation by rule (empty without evaluation)
+    evaluated_after: int | None  #: trials trained at that evaluation
+    n_basis: int | None  #: EQ's number of basis functions at the end (None for other algorithms)
+    wall_time: float  #: seconds spent in this run
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -133,16 +107,14 @@ def make_run_dir(log_dir: str | Path, config: Config, seed: int) -> Path:
     stem = f"{algo_label(config)}_seed{seed}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     for i in range(1000):
         path = base / (stem if i == 0 else f"{stem}-{i}")
-        try:
+        with contextlib.suppress(FileExistsError):
             path.mkdir()
             return path
-        except FileExistsError:
-            continue
     raise RuntimeError(f"could not create a unique run folder under {base}")  # pragma: no cover
 
 
 def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
-    """Decide whether to show SB3's progress bar."""
+    """Whether to show SB3's progress bar (``auto``: in a terminal, unless ``CI`` is set)."""
     stream = sys.stderr if stream is None else stream
     if setting is False:
         return False
@@ -175,8 +147,7 @@ def make_env(config: Config, seed: int) -> VecEnv:
 
 class WorkerIgnoresSigint(gym.Wrapper):
     """Makes a SubprocVecEnv worker ignore SIGINT: a terminal's Ctrl-C reaches the whole
-    process group, and the trainer (not the workers) decides how to stop (at the end of the
-    step, see :class:`~eqsb3.callbacks.StopTrainingOnInterrupt`)."""
+    process group, and the trainer decides how to stop (:class:`StopTrainingOnInterrupt`)."""
 
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
@@ -184,13 +155,17 @@ class WorkerIgnoresSigint(gym.Wrapper):
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
+def construct(key: str, name: str, make: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """``make(*args, **kwargs)``; a rejected argument is a one-line :class:`ConfigError` at ``key``."""
+    try:
+        return make(*args, **kwargs)
+    except (ValueError, TypeError, AssertionError) as exc:
+        raise ConfigError(key, f"expected values {name} accepts, found an error: {one_line(exc)}") from None
 
 
 def _trials_at(checkpoint: Path) -> int:
-    """Trials done when ``checkpoint`` was written: from its ``.json`` sidecar, or from the
-    ``status.json`` of the run a final ``model.zip`` belongs to; else 0.
+    """Trials done at ``checkpoint``: from its ``.json`` sidecar, or the ``status.json`` beside a
+    final ``model.zip``; else 0.
 
     :raises ConfigError: when that file exists but cannot be read
     """
@@ -200,18 +175,13 @@ def _trials_at(checkpoint: Path) -> int:
                 return int(json.loads(path.read_text())["trials"])
             except (ValueError, KeyError, TypeError, OSError) as exc:
                 expected = f"expected a readable {path.name} with the trial count"
-                raise ConfigError("resume", f"{expected}, found {path}: {_one_line(exc)}") from None
+                raise ConfigError("resume", f"{expected}, found {path}: {one_line(exc)}") from None
     return 0
 
 
 def resume_seed(seed: int, num_timesteps: int) -> int:
-    """The seed of a run resumed after ``num_timesteps`` steps: fresh env and action draws
-    (not the run's start again), the same ones every time that checkpoint is resumed.
-
-    :param seed: the run's seed
-    :param num_timesteps: steps done at the checkpoint
-    :return: a 32-bit seed
-    """
+    """The 32-bit seed of a run resumed after ``num_timesteps`` steps: fresh env and action
+    draws (not the run's start again), the same ones every time that checkpoint is resumed."""
     return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0])
 
 
@@ -225,80 +195,63 @@ def _sidecar(checkpoint: Path, kind: str, extension: str) -> Path:
     return checkpoint.with_name(f"{kind.rstrip('_')}.{extension}")
 
 
-def _save_model(model: BaseAlgorithm, path: Path) -> None:
-    """Save through a temporary zip renamed over ``path``."""
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
+def _save_atomic(save: Callable[[Path], Any], path: Path) -> None:
+    """``save`` to a temporary file renamed over ``path``."""
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    save(tmp)
     os.replace(tmp, path)
 
 
 def _close(env: VecEnv | None) -> None:
-    if env is None:
-        return
-    with contextlib.suppress(OSError, EOFError):  # subprocess workers already gone after a Ctrl-C
-        env.close()
+    if env is not None:
+        with contextlib.suppress(OSError, EOFError):  # subprocess workers already gone after a Ctrl-C
+            env.close()
 
 
 # ----------------------------------------------------------------------------- one run
 def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, int]:
     """Construct the algorithm, or load it from ``config.resume``.
 
-    :param config: a checked config
-    :param env: the training env
-    :param seed: the run's seed
     :return: ``(model, trials already done)``
-    :raises ConfigError: when the constructor rejects the config's kwargs
+    :raises ConfigError: when the constructor rejects the config's kwargs, or the checkpoint is unreadable
     """
     algo_cls = resolve_algorithm(config.algo.name)
+    if config.resume is None:
+        kwargs = copy.deepcopy(config.algo.kwargs)
+        policy_kwargs = copy.deepcopy(config.algo.policy_kwargs) or None
+        verbose, device = config.logging.verbose, config.algo.device
+        model = construct(
+            "algo", algo_cls.__name__, algo_cls, config.algo.policy, env, seed=seed, verbose=verbose,
+            device=device, policy_kwargs=policy_kwargs, **kwargs,
+        )  # fmt: skip
+        return model, 0
+    checkpoint = resolve_resume(config.resume)
+    trials = _trials_at(checkpoint)
     try:
-        if config.resume is not None:
-            checkpoint = resolve_resume(config.resume)
-            trials = _trials_at(checkpoint)
-            try:
-                model = algo_cls.load(checkpoint, env=env, device=config.algo.device, print_system_info=False)
-            except LOAD_ERRORS as exc:
-                if "spaces do not match" in str(exc):  # a model of another env: not a damaged file
-                    raise
-                raise ConfigError(
-                    "resume", f"expected a readable model file, found {checkpoint}: {_one_line(exc)}"
-                ) from None
-            # fresh draws (env placements, actions), seeded from (seed, steps done); this also
-            # seeds the env's next reset, which the first learn() call makes
-            model.set_random_seed(resume_seed(seed, model.num_timesteps))
-            buffer = _sidecar(checkpoint, "replay_buffer_", "pkl")
-            if buffer.is_file() and hasattr(model, "load_replay_buffer"):
-                model.load_replay_buffer(buffer)
-            return model, trials
-        model = algo_cls(
-            config.algo.policy,
-            env,
-            seed=seed,
-            verbose=config.logging.verbose,
-            device=config.algo.device,
-            policy_kwargs=copy.deepcopy(config.algo.policy_kwargs) or None,
-            **copy.deepcopy(config.algo.kwargs),
-        )
-    except ConfigError:
-        raise
-    except (ValueError, TypeError, AssertionError) as exc:
-        key = "resume" if config.resume is not None else "algo"
-        text = " ".join(str(exc).split()) or type(exc).__name__
+        model = algo_cls.load(checkpoint, env=env, device=config.algo.device, print_system_info=False)
+    except LOAD_ERRORS as exc:
+        if "spaces do not match" in str(exc):  # a model of another env: not a damaged file
+            raise ConfigError(
+                "resume", f"expected values {algo_cls.__name__} accepts, found an error: {one_line(exc)}"
+            ) from None
         raise ConfigError(
-            key, f"expected values {algo_cls.__name__} accepts, found an error: {text}"
+            "resume", f"expected a readable model file, found {checkpoint}: {one_line(exc)}"
         ) from None
-    return model, 0
+    # fresh draws (env placements, actions) seeded from (seed, steps done); this also seeds the
+    # env's next reset, which the first learn() call makes
+    model.set_random_seed(resume_seed(seed, model.num_timesteps))
+    buffer = _sidecar(checkpoint, "replay_buffer_", "pkl")
+    if buffer.is_file() and hasattr(model, "load_replay_buffer"):
+        model.load_replay_buffer(buffer)
+    return model, trials
 
 
 def build_callbacks(
     config: Config, run_dir: Path, initial_trials: int, checkpoint: Path | None
 ) -> tuple[list[BaseCallback], dict[str, Any]]:
-    """The run's callbacks, in the order SB3 calls them.
+    """The run's callbacks, in the order SB3 calls them: unification (part of EQ's update),
+    the trial counter, evaluation, the trial budget, checkpoints, the progress bar.
 
-    Unification first (it is part of EQ's update), then the trial counter, evaluation,
-    the trial budget, checkpoints and the progress bar.
-
-    :param config: the config
-    :param run_dir: the run folder
     :param initial_trials: trials already done (when resuming)
     :param checkpoint: the checkpoint resumed from (its unification state is loaded)
     :return: the callbacks, and the named ones (``unification``, ``counter``, ``evaluation``)
@@ -308,36 +261,18 @@ def build_callbacks(
     verbose = config.logging.verbose
     uni, grow = config.callbacks.unification, config.callbacks.growth
     if uni.enabled or grow.enabled:
-        from eqsb3.eq import EQ
         from eqsb3.growth import Growth
         from eqsb3.unification import UnificationCallback
 
-        if grow.enabled and not issubclass(resolve_algorithm(config.algo.name), EQ):
-            raise ConfigError(
-                "callbacks.growth.enabled",
-                f"expected false for algo {config.algo.name!r} (growth needs EQ), found true",
-            )
-        if grow.enabled and config.algo.policy_kwargs.get("basis") == "rectangular":
-            raise ConfigError(
-                "callbacks.growth.enabled",
-                "expected false with algo.policy_kwargs.basis 'rectangular' (only Gaussians grow), "
-                "found true",
-            )
         # every field of a config section is an argument; None: the default
         kwargs = {k: v for k, v in dataclasses.asdict(uni).items() if k != "enabled" and v is not None}
         kwargs.update(log_figure=uni.log_figure and config.logging.tensorboard, verbose=verbose)
-        grow_kwargs = {k: v for k, v in dataclasses.asdict(grow).items() if k != "enabled"}
-        section = "callbacks.unification"
-        try:
-            if grow.enabled:
-                section = "callbacks.growth"
-                kwargs["growth"] = Growth(**grow_kwargs)
-                section = "callbacks.unification"
-            unification = UnificationCallback(merge=uni.enabled, **kwargs)  # type: ignore[arg-type]
-        except (ValueError, TypeError) as exc:
-            text = " ".join(str(exc).split())
-            name = "Growth" if section == "callbacks.growth" else "UnificationCallback"
-            raise ConfigError(section, f"expected values {name} accepts, found an error: {text}") from None
+        if grow.enabled:
+            grow_kwargs = {k: v for k, v in dataclasses.asdict(grow).items() if k != "enabled"}
+            kwargs["growth"] = construct("callbacks.growth", "Growth", Growth, **grow_kwargs)
+        unification = construct(
+            "callbacks.unification", "UnificationCallback", UnificationCallback, merge=uni.enabled, **kwargs
+        )
         if checkpoint is not None:
             state = _sidecar(checkpoint, "unification_", "npz")
             if state.is_file():
@@ -345,17 +280,16 @@ def build_callbacks(
                     unification.load(state)
                 except LOAD_ERRORS as exc:
                     raise ConfigError(
-                        "resume", f"expected a readable unification state, found {state}: {_one_line(exc)}"
+                        "resume", f"expected a readable unification state, found {state}: {one_line(exc)}"
                     ) from None
         callbacks.append(unification)
         named["unification"] = unification
-    counter = TrialCounter(initial_trials)
+    counter = named["counter"] = TrialCounter(initial_trials)
     callbacks.append(counter)
-    named["counter"] = counter
     ev = config.callbacks.evaluation
     if ev.enabled:
         eval_env = make_eval_env(config.env.id, config.env.kwargs, n_envs=ev.n_envs, seed=ev.seed)
-        evaluation = TrialEvalCallback(
+        evaluation = named["evaluation"] = TrialEvalCallback(
             eval_env,
             at_trials=ev.at_trials,
             every_steps=ev.every_steps,
@@ -368,21 +302,15 @@ def build_callbacks(
             verbose=verbose,
         )
         callbacks.append(evaluation)
-        named["evaluation"] = evaluation
         if ev.conditions:
-            callbacks.append(
-                RobustnessCallback(
-                    config.env.id,
-                    config.env.kwargs,
-                    ev.conditions,
-                    run_dir / "robustness.csv",
-                    ev.n_episodes,
-                    ev.rules,  # type: ignore[arg-type]
-                    ev.seed,
-                    ev.n_envs,
-                    counter,
-                )
+            args = (
+                config.env.id,
+                config.env.kwargs,
+                ev.conditions,
+                run_dir / "robustness.csv",
+                ev.n_episodes,
             )
+            callbacks.append(RobustnessCallback(*args, ev.rules, ev.seed, ev.n_envs, counter))  # type: ignore[arg-type]
     if config.budget.n_episodes is not None:
         callbacks.append(StopTrainingOnMaxTrials(config.budget.n_episodes, initial_trials, verbose=verbose))
     ck = config.callbacks.checkpoint
@@ -407,20 +335,12 @@ def build_callbacks(
 
 
 def total_timesteps(config: Config, model: BaseAlgorithm, trials_done: int) -> int:
-    """The ``total_timesteps`` to pass to ``learn`` (counted from the model's current steps).
-
-    With only a trial budget this is an upper bound (every remaining trial at the time
-    limit, plus one step for stopping one step late); the trial budget stops training.
-
-    :param config: the config
-    :param model: the model (its ``num_timesteps``, env and time limit)
-    :param trials_done: trials already done
-    :return: steps still to go
-    """
+    """The ``total_timesteps`` for ``learn``, counted from the model's current steps. With
+    only a trial budget it is an upper bound (every remaining trial at the time limit, plus
+    one step for stopping one step late); the trial budget stops training."""
     budget = config.budget
-    done = model.num_timesteps
     if budget.n_timesteps is not None:
-        return max(budget.n_timesteps - done, 0)
+        return max(budget.n_timesteps - model.num_timesteps, 0)
     assert budget.n_episodes is not None and model.env is not None
     n_envs = model.env.num_envs
     limit = time_limit_of(model.env)
@@ -430,19 +350,11 @@ def total_timesteps(config: Config, model: BaseAlgorithm, trials_done: int) -> i
 
 
 def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
-    """Train one seed of a checked config in its own run folder.
+    """Train one seed of a config that passed :func:`~eqsb3.config.check_config`, in its own run folder.
 
-    A constructor that rejects the config (the algorithm's, a callback's) leaves no run
-    folder behind. A Ctrl-C (``KeyboardInterrupt``) during
-    training still saves model.zip and marks the run ``interrupted``; any other error marks
-    it ``failed`` and propagates.
-
-    :param config: a config that passed :func:`~eqsb3.config.check_config`
-    :param seed: the seed of this run
-    :param log_dir: the log folder
-    :return: what the run left behind (``status`` is ``interrupted`` after Ctrl-C)
-    :raises ConfigError: when the algorithm or a callback rejects its arguments (no run
-        folder is left)
+    A constructor that rejects the config (the algorithm's, a callback's) raises
+    :class:`ConfigError` and leaves no run folder. A Ctrl-C still saves model.zip and marks
+    the run ``interrupted``; any other error marks it ``failed`` and propagates.
     """
     started = time.time()
     run_config = copy.deepcopy(config)
@@ -474,12 +386,10 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         )
         write_text_atomic(run_dir / "config.yaml", dump_config(run_config, header=header))
         _write_status(run_dir, "running", run_config, seed, model, initial_trials, started)
-        formats = ["csv"]
-        if run_config.logging.tensorboard:
-            formats.append("tensorboard")
-        if run_config.logging.verbose >= 1:
-            formats.append("stdout")
-        model.set_logger(configure(str(run_dir), formats))
+        formats = ["csv", *(["tensorboard"] if run_config.logging.tensorboard else [])]
+        model.set_logger(
+            configure(str(run_dir), formats + (["stdout"] if run_config.logging.verbose else []))
+        )
         steps = total_timesteps(run_config, model, initial_trials)
         print(
             f"{PROG}: {run_config.name} seed {seed}: training {run_config.algo.name} on "
@@ -499,39 +409,27 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
-        # A second Ctrl-C must not break the save. Signal handlers can only be set in the main
-        # thread: elsewhere (a Ray Tune trial, a thread pool) there is no Ctrl-C to hold.
-        in_main_thread = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main_thread else None
-        try:
-            if status == "failed":
-                counter = named.get("counter")
-                trials = counter.n_trials if counter is not None else initial_trials
-                _write_status(run_dir, status, run_config, seed, model, trials, started)
-            else:
-                result = _finish(run_dir, status, run_config, seed, model, named, started)
-        finally:
-            _close(env)
-            evaluation = named.get("evaluation")
-            if evaluation is not None:
-                _close(evaluation.eval_env)
-            with contextlib.suppress(AttributeError):  # no logger yet after a very early Ctrl-C
-                model.logger.close()
-            if in_main_thread:
-                signal.signal(signal.SIGINT, previous)
+        with handling_sigint(signal.SIG_IGN):  # a second Ctrl-C must not break the save
+            try:
+                if status == "failed":
+                    _write_status(
+                        run_dir, status, run_config, seed, model, named["counter"].n_trials, started
+                    )
+                else:
+                    result = _finish(run_dir, status, run_config, seed, model, named, started)
+            finally:
+                _close(env)
+                if "evaluation" in named:
+                    _close(named["evaluation"].eval_env)
+                with contextlib.suppress(AttributeError):  # no logger yet after a very early Ctrl-C
+                    model.logger.close()
     return result
 
 
 def _write_status(
-    run_dir: Path,
-    status: str,
-    config: Config,
-    seed: int,
-    model: BaseAlgorithm,
-    trials: int,
-    started: float,
-    extra: dict[str, Any] | None = None,
-) -> None:
+    run_dir: Path, status: str, config: Config, seed: int, model: BaseAlgorithm, trials: int, started: float,
+    **extra: Any,
+) -> None:  # fmt: skip
     data = {
         "status": status,
         "config": config.name,
@@ -544,44 +442,41 @@ def _write_status(
         "wall_time_s": round(time.time() - started, 3),
         "resumed_from": config.resume,
     }
-    data.update(extra or {})
-    write_json_atomic(run_dir / "status.json", data)
+    write_json_atomic(run_dir / "status.json", data | extra)
 
 
 def _finish(
-    run_dir: Path,
-    status: str,
-    config: Config,
-    seed: int,
-    model: BaseAlgorithm,
-    named: dict[str, Any],
+    run_dir: Path, status: str, config: Config, seed: int, model: BaseAlgorithm, named: dict[str, Any],
     started: float,
-) -> RunResult:
+) -> RunResult:  # fmt: skip
     """Save the final model and state, write status.json and print the summary."""
-    counter = named.get("counter")
-    trials = counter.n_trials if counter is not None else 0
     evaluation = named.get("evaluation")
-    results: dict[str, EvaluationResult] = dict(evaluation.last_results) if evaluation is not None else {}
     n_basis = getattr(model.policy, "n_basis", None)
-    _save_model(model, run_dir / "model.zip")
-    unification = named.get("unification")
-    if unification is not None:
-        tmp = run_dir / ".unification.tmp.npz"
-        unification.save(tmp)
-        os.replace(tmp, run_dir / "unification.npz")
-    evaluated_after = (
-        evaluation.history[-1]["trials"] if evaluation is not None and evaluation.history else None
+    result = RunResult(
+        run_dir=run_dir,
+        status=status,
+        timesteps=int(model.num_timesteps),
+        trials=named["counter"].n_trials,
+        evaluations=dict(evaluation.last_results) if evaluation is not None else {},
+        evaluated_after=evaluation.history[-1]["trials"]
+        if evaluation is not None and evaluation.history
+        else None,
+        n_basis=int(n_basis) if n_basis is not None else None,
+        wall_time=0.0,
     )
+    _save_atomic(model.save, run_dir / "model.zip")
+    if "unification" in named:
+        _save_atomic(named["unification"].save, run_dir / "unification.npz")
     final = {
         rule: {
-            "trials": evaluated_after,
+            "trials": result.evaluated_after,
             "timesteps": evaluation.last_eval_timesteps,
             "n_episodes": r.n_episodes,
             "mean_steps_to_goal": r.mean_steps_to_goal,
             "success_rate": None if math.isnan(r.success_rate) else r.success_rate,
             "mean_reward": r.mean_reward,
         }
-        for rule, r in results.items()
+        for rule, r in result.evaluations.items()
     }
     _write_status(
         run_dir,
@@ -589,20 +484,12 @@ def _finish(
         config,
         seed,
         model,
-        trials,
+        result.trials,
         started,
-        {"final_evaluation": final, "n_basis": int(n_basis) if n_basis is not None else None},
+        final_evaluation=final,
+        n_basis=result.n_basis,
     )
-    result = RunResult(
-        run_dir=run_dir,
-        status=status,
-        timesteps=int(model.num_timesteps),
-        trials=trials,
-        evaluations=results,
-        evaluated_after=evaluated_after,
-        n_basis=int(n_basis) if n_basis is not None else None,
-        wall_time=time.time() - started,
-    )
+    result.wall_time = time.time() - started
     print(summary(result, config), flush=True)
     return result
 
@@ -614,14 +501,13 @@ def summary(result: RunResult, config: Config) -> str:
         f"{result.timesteps} steps, {result.wall_time:.1f} s -> {result.run_dir}"
     ]
     if result.evaluations:
-        names = {
-            "greedy": "greedy",
-            "stochastic": "Boltzmann (eq. 27)" if result.n_basis is not None else "stochastic",
-        }
+        stochastic = "Boltzmann (eq. 27)" if result.n_basis is not None else "stochastic"
         parts = []
         for rule, r in result.evaluations.items():
             success = "" if math.isnan(r.success_rate) else f", success {100 * r.success_rate:.0f}%"
-            parts.append(f"{names.get(rule, rule)} {r.mean_steps_to_goal:.1f}{success}")
+            parts.append(
+                f"{stochastic if rule == 'stochastic' else rule} {r.mean_steps_to_goal:.1f}{success}"
+            )
         n = next(iter(result.evaluations.values())).n_episodes
         lines.append(
             f"  mean steps to the goal after {result.evaluated_after} trials, over {n} placements: "
@@ -636,9 +522,8 @@ def train(config: Config, log_dir: str | Path = "runs") -> list[RunResult]:
     """Run every seed of a checked config, one after another (stops after a Ctrl-C)."""
     results = []
     for seed in config.seeds:
-        result = run(config, seed, log_dir)
-        results.append(result)
-        if result.status == "interrupted":
+        results.append(run(config, seed, log_dir))
+        if results[-1].status == "interrupted":
             break
     return results
 
@@ -646,58 +531,42 @@ def train(config: Config, log_dir: str | Path = "runs") -> list[RunResult]:
 # ----------------------------------------------------------------------------- CLI
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m eqsb3.train``."""
+    shipped = [n for n in sorted(packaged_configs()) if not n.startswith(("compare_", "paper_", "tune_"))]
     parser = argparse.ArgumentParser(
         prog=PROG,
         usage="python -m eqsb3.train [--config FILE|NAME] [--seed N ...] [--set KEY=VALUE ...] "
         "[--log-dir DIR] [--resume CHECKPOINT]",
         description="Train EQ, Q-learning or an SB3 baseline from a YAML config.",
-        epilog="Shipped configs: "
-        + ", ".join(
-            name
-            for name in sorted(packaged_configs())
-            if not name.startswith(("compare_", "paper_", "tune_"))
-        )
-        + " (ball_eq is the default).",
+        epilog=f"Shipped configs: {', '.join(shipped)} (ball_eq is the default).",
     )
-    parser.add_argument(
+    add = parser.add_argument
+    add(
         "--config",
         metavar="FILE|NAME",
         help="a YAML config file or a shipped config's name (default: ball_eq)",
     )
-    parser.add_argument("--seed", type=int, nargs="+", metavar="N", help="seeds to run (replaces seeds)")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config key (dotted for nested keys; the value is parsed as YAML); repeatable",
-    )
-    parser.add_argument("--log-dir", default="runs", help="where run folders go (default: runs)")
-    parser.add_argument(
-        "--resume",
-        metavar="CHECKPOINT",
-        help="continue from a checkpoint .zip or a run folder (same as --set resume=...)",
-    )
+    add("--seed", type=int, nargs="+", metavar="N", help="seeds to run (replaces seeds)")
+    help_set = "override a config key (dotted for nested keys; the value is parsed as YAML); repeatable"
+    add("--set", action="append", default=[], metavar="KEY=VALUE", help=help_set)
+    add("--log-dir", default="runs", help="where run folders go (default: runs)")
+    help_resume = "continue from a checkpoint .zip or a run folder (same as --set resume=...)"
+    add("--resume", metavar="CHECKPOINT", help=help_resume)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.train``."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
         config = load_config(args.config, overrides=args.set, seeds=args.seed, resume=args.resume)
-        check_config(config)
-        results = train(config, args.log_dir)
+        results = train(check_config(config), args.log_dir)
     except ConfigError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return EXIT_CONFIG_ERROR
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    if results and results[-1].status == "interrupted":
-        return EXIT_INTERRUPTED
-    return 0
+    return EXIT_INTERRUPTED if results and results[-1].status == "interrupted" else 0
 
 
 if __name__ == "__main__":

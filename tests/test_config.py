@@ -375,11 +375,6 @@ def test_cli_config_errors(case: str, tmp_path: Path) -> None:
 
 
 def test_the_documented_schema_is_the_real_one() -> None:
-    import textwrap
-
-    import eqsb3.config as module
-
-    doc = module.__doc__ or ""
-    block = doc.split("::\n", 1)[1].split("\n\n", 1)[0]
-    documented = yaml.safe_load(textwrap.dedent(block))
-    assert documented == dataclasses.asdict(Config())
+    text = (REPO / "configs" / "README.md").read_text()
+    block = text.split("## Every key and its default", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+    assert yaml.safe_load(block) == dataclasses.asdict(Config())
