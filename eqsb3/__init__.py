@@ -1,9 +1,8 @@
 """eqsb3: Extended Q-learning (Enokida et al., RoboCup 2000) for Stable-Baselines3.
 
-Public names: :class:`EQ` (the algorithm), :class:`RBFPolicy` (its policy) and
-:class:`UnificationCallback` (the unification stage) and :class:`Growth` (its optional growth
-rule). Importing the package also registers
-the paper's tasks, ``eqsb3/BallChase-v0`` and ``eqsb3/Goalie-v0``.
+Public names: :class:`EQ` (the algorithm), :class:`RBFPolicy` (its policy), :class:`UnificationCallback`
+(the unification stage) and :class:`Growth` (its optional growth rule). Importing the package also
+registers the paper's tasks, ``eqsb3/BallChase-v0`` and ``eqsb3/Goalie-v0``.
 """
 
 import eqsb3_envs  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)

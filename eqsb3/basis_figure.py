@@ -32,10 +32,8 @@ def plot_basis_allocation(
 
     The background is the greedy action ``argmax_a U(x, a)`` at every point (light colours);
     each basis function is drawn at its centre, coloured by the greedy action there, with its
-    1-sigma extent: an ellipse in 2-D (the first two axes), its curve ``B_m(x)`` in 1-D.
-
-    :param ax: axes to draw into (a new figure when None)
-    :param action_names: a legend label per action (default ``a0, a1, ...``)
+    1-sigma extent: an ellipse in 2-D (the first two axes), its curve ``B_m(x)`` in 1-D. ``ax``
+    None: a new figure; ``action_names``: legend labels (default ``a0, a1, ...``).
     """
     d = policy.observation_space.shape[0]
     if ax is None:

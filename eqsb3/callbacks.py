@@ -8,6 +8,7 @@ learned from (as far as the algorithm's update schedule goes).
 
 from __future__ import annotations
 
+import bisect
 import sys
 from collections.abc import Sequence
 from contextlib import AbstractContextManager
@@ -53,18 +54,12 @@ class TrialCounterMixin:
 
 class StopTrainingOnMaxTrials(TrialCounterMixin, StopTrainingOnMaxEpisodes):
     """SB3's :class:`StopTrainingOnMaxEpisodes` counting trials over all envs (not per env),
-    stopping one step after the last trial ends so that its last transition is learned.
-
-    :param initial_trials: trials already done (when resuming)
-    """
+    stopping one step after the last trial ends so that its last transition is learned."""
 
     def __init__(self, max_trials: int, initial_trials: int = 0, verbose: int = 0) -> None:
         super().__init__(max_episodes=max_trials, verbose=verbose)
         self.n_trials = initial_trials
         self._reached = initial_trials >= max_trials
-
-    def _init_callback(self) -> None:
-        self._total_max_episodes = self.max_episodes
 
     def _on_step(self) -> bool:
         if self._reached:
@@ -78,16 +73,11 @@ class StopTrainingOnMaxTrials(TrialCounterMixin, StopTrainingOnMaxEpisodes):
 
 
 class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
-    """SB3's :class:`CheckpointCallback`, also saving a ``<prefix>_<N>_steps.json`` (timesteps,
-    trials; written last: the checkpoint is complete) and EQ's unification state.
-
-    A checkpoint falls due every ``save_freq`` env steps and is written at the next rollout
-    start, once every step it counts has been learned from (SB3's saves inside ``on_step``,
-    before the step is stored: a resumed run would lose it). ``<N>`` is the steps at the save.
-
-    :param n_envs: training envs (SB3 counts ``save_freq`` per vector step)
-    :param unification: the run's unification callback, or None
-    :param initial_trials: trials already done (when resuming)
+    """SB3's :class:`CheckpointCallback` (``kwargs``: its ``save_replay_buffer``, ``verbose``), also
+    saving EQ's ``unification`` state and, last, ``<prefix>_<N>_steps.json`` (timesteps, trials):
+    the checkpoint is complete. It falls due every ``save_freq`` env steps (over ``n_envs``) and
+    is written at the next rollout start, once every step it counts has been learned from (SB3's
+    saves in ``on_step``, before the step is stored: a resume would lose it).
     """
 
     def __init__(
@@ -98,16 +88,9 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
         name_prefix: str = "model",
         unification: BaseCallback | None = None,
         initial_trials: int = 0,
-        save_replay_buffer: bool = False,
-        verbose: int = 0,
+        **kwargs: Any,
     ) -> None:
-        super().__init__(
-            save_freq=max(save_freq // n_envs, 1),
-            save_path=save_path,
-            name_prefix=name_prefix,
-            save_replay_buffer=save_replay_buffer,
-            verbose=verbose,
-        )
+        super().__init__(max(save_freq // n_envs, 1), save_path, name_prefix, **kwargs)
         self.unification = unification
         self.n_trials = initial_trials
         self.due = False
@@ -137,12 +120,8 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
 
 
 class StopTrainingOnInterrupt(BaseCallback):
-    """Within :meth:`catching_sigint` (main thread only), a first Ctrl-C sets ``interrupted``
-    and stops training at the end of the current step (EQ learns it); a second one raises
-    ``KeyboardInterrupt`` at once.
-
-    :param prog: the program name for the notice printed on the first Ctrl-C
-    """
+    """Within :meth:`catching_sigint` (main thread only), a first Ctrl-C sets ``interrupted`` and
+    stops training at the end of the step (EQ learns it), a second raises ``KeyboardInterrupt``."""
 
     def __init__(self, prog: str = "") -> None:
         super().__init__()
@@ -170,12 +149,11 @@ class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):
         super().__init__()
         self.total_trials = total_trials
         self.n_trials = initial_trials
-        self._initial_trials = initial_trials
 
     def _on_training_start(self) -> None:
         from stable_baselines3.common import callbacks as sb3_callbacks
 
-        self.pbar = sb3_callbacks.tqdm(total=self.total_trials - self._initial_trials, unit="trial")
+        self.pbar = sb3_callbacks.tqdm(total=self.total_trials - self.n_trials, unit="trial")
 
     def _on_step(self) -> bool:
         done = self._count_trials()
@@ -204,13 +182,10 @@ class TrialCounter(TrialCounterMixin, BaseCallback):
 
 
 class TrialEvalCallback(TrialCounterMixin, EvalCallback):
-    """Evaluate by the paper's protocol after given trial counts and/or every k steps.
-
-    One step after trial ``N`` ends (a step can finish several trials: the row records the
-    actual count); ``eval/*`` tags go to the model's logger, rows to ``csv_path``. The
-    ``greedy`` rule (else the first) gets the bare ``eval/*`` tags, the others ``_<rule>``.
-    Keywords as in :class:`eqsb3.config.EvaluationConfig`; ``csv_path`` None: no file.
-    """
+    """Evaluate by the paper's protocol one step after given trial counts end (a row records the
+    actual count), and/or every k steps: ``eval/*`` tags (the others rules' ``_<rule>``, the
+    greedy one's bare) to the logger, rows to ``csv_path`` (None: no file). Keywords as in
+    :class:`eqsb3.config.EvaluationConfig`."""
 
     def __init__(
         self,
@@ -234,7 +209,7 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         self.csv_path = Path(csv_path) if csv_path is not None else None
         self.final = final
         self.n_trials = initial_trials
-        self._next_target = sum(1 for n in self.at_trials if n <= initial_trials)
+        self._next_target = bisect.bisect_right(self.at_trials, initial_trials)  # at_trials[:i] are done
         self._pending = False
         self._next_step_eval: int | None = None
         self.last_eval_timesteps: int | None = None
@@ -250,15 +225,11 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
     def _on_step(self) -> bool:
         due = self._pending
         self._pending = False
-        if self._count_trials():
-            while (
-                self._next_target < len(self.at_trials) and self.n_trials >= self.at_trials[self._next_target]
-            ):
-                self._next_target += 1
-                self._pending = True
+        if self._count_trials() and bisect.bisect_right(self.at_trials, self.n_trials) > self._next_target:
+            self._next_target = bisect.bisect_right(self.at_trials, self.n_trials)
+            self._pending = True
         if self._next_step_eval is not None and self.num_timesteps >= self._next_step_eval:
-            while self._next_step_eval <= self.num_timesteps:
-                self._next_step_eval += self.every_steps  # type: ignore[operator]
+            self._next_step_eval = (self.num_timesteps // self.every_steps + 1) * self.every_steps  # type: ignore[operator]
             due = True
         if due:
             self.evaluate_now()
@@ -301,30 +272,21 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
 
 
 class RobustnessCallback(BaseCallback):
-    """When training ends, :func:`eqsb3.evaluation.evaluate_conditions` of the final model into
-    ``csv_path`` (the robustness test); ``counter`` gives the ``trials`` column."""
+    """When training ends, :func:`eqsb3.evaluation.evaluate_conditions` (``evaluate_kwargs``) of the
+    final model into ``csv_path`` (the robustness test); ``counter`` gives the ``trials`` column."""
 
     def __init__(
-        self,
-        env_id: str,
-        env_kwargs: dict[str, Any],
-        conditions: dict[str, dict[str, Any]],
-        csv_path: Path,
-        n_eval_episodes: int,
-        rules: Sequence[Rule],
-        seed: int,
-        n_envs: int = 1,
-        counter: TrialCounterMixin | None = None,
+        self, csv_path: Path, counter: TrialCounterMixin | None = None, **evaluate_kwargs: Any
     ) -> None:
         super().__init__()
-        self.args = (env_id, env_kwargs, conditions, n_eval_episodes, rules, seed, n_envs)
-        self.csv_path = csv_path
-        self.counter = counter
+        self.csv_path, self.counter, self.evaluate_kwargs = csv_path, counter, evaluate_kwargs
 
     def _on_step(self) -> bool:
         return True
 
     def _on_training_end(self) -> None:
         trials = self.counter.n_trials if self.counter is not None else None
-        rows = evaluate_conditions(self.model, *self.args, trials=trials, timesteps=self.model.num_timesteps)
+        rows = evaluate_conditions(
+            self.model, **self.evaluate_kwargs, trials=trials, timesteps=self.num_timesteps
+        )
         write_csv(self.csv_path, rows, ROBUSTNESS_FIELDS)

@@ -56,9 +56,6 @@ RESERVED_ALGO_KWARGS: dict[str, str] = {
     "_init_setup_model": "nothing (internal)",
 }
 VARIADIC = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
-# Package holding the shipped configs (``eqsb3/configs/*.yaml``; ``configs/`` links to them).
-CONFIG_PACKAGE = "eqsb3"
-CONFIG_DIR = "configs"
 DEFAULT_CONFIG = "ball_eq"
 
 
@@ -196,10 +193,8 @@ def to_dict(config: Config) -> dict[str, Any]:
 
 
 def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
-    """Build a config from plain data and check its structure and ranges.
-
-    :raises ConfigError: on an unknown key, a wrong type or a value out of range
-    """
+    """Build a config from plain data and check its structure and ranges
+    (raises :class:`ConfigError` on an unknown key, a wrong type or a value out of range)."""
     config = build(Config, data, "")
     if config.name is None:
         config.name = name or DEFAULT_CONFIG
@@ -249,18 +244,16 @@ def _check_values(config: Config) -> None:
 
 # ----------------------------------------------------------------------------- files
 def packaged_configs() -> dict[str, Path]:
-    """The configs shipped inside the package (``eqsb3/configs/*.yaml``), by name."""
-    root = importlib.resources.files(CONFIG_PACKAGE) / CONFIG_DIR
+    """The configs shipped inside the package (``eqsb3/configs/*.yaml``; ``configs/`` links to them)."""
+    root = importlib.resources.files("eqsb3") / "configs"
     if not root.is_dir():
         return {}
     return {Path(p.name).stem: Path(str(p)) for p in root.iterdir() if p.name.endswith((".yaml", ".yml"))}
 
 
 def find_config(path_or_name: str | None) -> Path:
-    """Resolve ``--config``: a YAML file, or a shipped config's name (None: ``ball_eq``).
-
-    :raises ConfigError: when there is neither
-    """
+    """Resolve ``--config``: a YAML file, or a shipped config's name (None: ``ball_eq``)
+    (raises :class:`ConfigError` when there is neither)."""
     shipped = packaged_configs()
     path_or_name = DEFAULT_CONFIG if path_or_name is None else path_or_name
     path = Path(path_or_name)
@@ -282,13 +275,8 @@ def load_config(
     seeds: Sequence[int] | None = None,
     resume: str | None = None,
 ) -> Config:
-    """Load a config file, apply ``--set`` overrides, ``--seed`` and ``--resume``, check its structure.
-
-    :param path_or_name: a YAML file or a shipped config's name; None: ``ball_eq``, or with
-        ``resume`` the config.yaml of the checkpoint's run
-    :return: the config (:func:`check_config` does the checks that need imports)
-    :raises ConfigError: on any problem
-    """
+    """Load a config file (None: ``ball_eq``, or with ``resume`` the config.yaml of the checkpoint's
+    run), apply ``--set``, ``--seed`` and ``--resume``, check its structure (raises :class:`ConfigError`)."""
     from_run = path_or_name is None and resume is not None
     path = run_config_of(resume) if from_run and resume is not None else find_config(path_or_name)
     data = read_yaml(path)
@@ -310,11 +298,8 @@ def dump_config(config: Config, header: str = "") -> str:
 
 # ----------------------------------------------------------------------------- resume paths
 def resolve_resume(path: str) -> Path:
-    """The checkpoint to resume from: a ``.zip``, or a run folder's newest complete
-    checkpoint (``checkpoints/*_steps.zip`` with its ``.json``), else its ``model.zip``.
-
-    :raises ConfigError: when there is nothing to resume from
-    """
+    """The checkpoint to resume from: a ``.zip``, or a run folder's newest complete checkpoint
+    (``checkpoints/*_steps.zip`` with its ``.json``), else its ``model.zip`` (or :class:`ConfigError`)."""
     p = Path(path)
     if p.is_file() and p.suffix == ".zip":
         return p
@@ -336,10 +321,8 @@ def _steps_of(name: str) -> int:
 
 
 def run_config_of(resume: str) -> Path:
-    """The config.yaml of the run a checkpoint (or run folder) belongs to.
-
-    :raises ConfigError: when it cannot be found
-    """
+    """The config.yaml of the run a checkpoint (or run folder) belongs to
+    (raises :class:`ConfigError` when it cannot be found)."""
     zip_path = resolve_resume(resume)
     for folder in (zip_path.parent, zip_path.parent.parent):
         if (folder / "config.yaml").is_file():
@@ -352,10 +335,8 @@ def run_config_of(resume: str) -> Path:
 
 # ----------------------------------------------------------------------------- semantics
 def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
-    """The algorithm class of ``algo.name``.
-
-    :raises ConfigError: when it is unknown, not installed or not an SB3 algorithm
-    """
+    """The algorithm class of ``algo.name``
+    (raises :class:`ConfigError` when it is unknown, not installed or not an SB3 algorithm)."""
     from stable_baselines3.common.base_class import BaseAlgorithm
 
     if name not in ALGORITHMS and ":" not in name:
@@ -406,16 +387,9 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
     )
 
 
-def default_policy(algo_cls: type[BaseAlgorithm]) -> str:
-    """The policy when ``algo.policy`` is null: ``RBFPolicy`` if the algorithm has it, else ``MlpPolicy``."""
-    return "RBFPolicy" if "RBFPolicy" in getattr(algo_cls, "policy_aliases", {}) else "MlpPolicy"
-
-
 def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[str]) -> None:
-    """Check keyword names against a class's constructor, following ``**kwargs`` up its bases.
-
-    :raises ConfigError: on a name the constructor does not take
-    """
+    """Check keyword names against a class's constructor, following ``**kwargs`` up its bases
+    (raises :class:`ConfigError` on a name the constructor does not take)."""
     names: list[str] = []
     for init in [c.__init__ for c in cls.__mro__ if "__init__" in vars(c)]:  # type: ignore[misc]
         params = inspect.signature(init).parameters
@@ -435,13 +409,9 @@ def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[st
 def check_config(config: Config) -> Config:
     """Check what needs imports, and fill in ``algo.policy`` when it is null.
 
-    The env id against ``gymnasium.registry`` (after importing :mod:`eqsb3`), the env made
-    once with its kwargs (and each robustness condition), the algorithm and its policy,
-    ``algo.kwargs`` and ``algo.policy_kwargs`` against the constructors' signatures, and that
-    unification and growth are used with EQ's Gaussians only.
-
-    :return: the same config, with ``algo.policy`` resolved (in place too)
-    :raises ConfigError: on the first problem
+    The env id against ``gymnasium.registry``, the env made once with its kwargs (and each
+    robustness condition), the algorithm and its policy, their kwargs against the constructors'
+    signatures, unification and growth with EQ's Gaussians only. Returns the same config.
     """
     import gymnasium as gym
     from gymnasium.envs.registration import registry
@@ -489,8 +459,8 @@ def check_config(config: Config) -> Config:
                 f"expected it in {RESERVED_ALGO_KWARGS[name]} (the trainer sets it), found it here",
             )
     _check_kwargs("algo.kwargs", algo_cls, config.algo.kwargs, skip=())
-    if config.algo.policy is None:
-        config.algo.policy = default_policy(algo_cls)
+    if config.algo.policy is None:  # RBFPolicy if the algorithm has it
+        config.algo.policy = "RBFPolicy" if "RBFPolicy" in algo_cls.policy_aliases else "MlpPolicy"
     policy_cls = resolve_policy(algo_cls, config.algo.policy)
     skip = ("observation_space", "action_space", "lr_schedule")
     _check_kwargs("algo.policy_kwargs", policy_cls, config.algo.policy_kwargs, skip=skip)

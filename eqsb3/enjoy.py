@@ -91,12 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed of the placements and draws (default: 0)")
     parser.add_argument("--video", metavar="FILE", help="record the episodes to a .gif or .mp4 file")
     parser.add_argument("--fps", type=int, default=10, help="video frames per second (default: 10)")
-    parser.add_argument(
-        "--allow-pickle",
-        action="store_true",
-        help="EQ: also load a model saved in SB3's pickled format; unpickling runs any code the "
-        "file holds, so only for a file you trust",
-    )
+    pickle_help = "EQ: also load a model saved in SB3's pickled format; unpickling runs any code the file "
+    pickle_help += "holds, so only for a file you trust"
+    parser.add_argument("--allow-pickle", action="store_true", help=pickle_help)
     return parser
 
 

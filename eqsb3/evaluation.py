@@ -44,9 +44,8 @@ ROBUSTNESS_FIELDS: tuple[str, ...] = ("condition", "env_kwargs", *CSV_FIELDS)
 
 @dataclass(frozen=True)
 class EvaluationResult:
-    """Per-episode outcome of one evaluation: the rule, each episode's length and undiscounted
-    return, its ``info["is_success"]`` at its end (``successes`` is ``None`` when the env does
-    not report it), and the env's time limit (``None`` if it has none)."""
+    """One evaluation per episode: length, undiscounted return, ``info["is_success"]`` at its end
+    (None when the env does not report it); and the env's time limit (None if it has none)."""
 
     rule: str
     episode_lengths: np.ndarray
@@ -173,27 +172,18 @@ def evaluate(
     rule: Rule = "greedy",
     seed: int | None = 0,
 ) -> EvaluationResult:
-    """Evaluate a model by the paper's protocol (see the module docstring).
-
-    :param model: anything with SB3's ``predict`` (an algorithm or a policy)
-    :param env: the evaluation env, Monitor-wrapped (:func:`make_eval_env`); a ``gym.Env`` is
-        wrapped in a :class:`DummyVecEnv`
-    :param seed: reseeds the env (placements) and the draws; None continues their streams
-    """
+    """Evaluate anything with SB3's ``predict`` by the paper's protocol (the module docstring) in a
+    Monitor-wrapped env (:func:`make_eval_env`; a ``gym.Env`` goes into a :class:`DummyVecEnv`);
+    ``seed`` reseeds the env (placements) and the draws, None continues their streams."""
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
     if not isinstance(env, VecEnv):
         env = DummyVecEnv([lambda: env])  # type: ignore[list-item, return-value]
-    successes: list[bool] = []
-    seen_success_key = False
+    flags: list[Any] = []  # info["is_success"] at each episode's end
 
     def on_step(locals_: dict[str, Any], _globals: dict[str, Any]) -> None:
-        nonlocal seen_success_key
         if locals_["done"]:
-            flag = locals_["info"].get("is_success")
-            if flag is not None:
-                seen_success_key = True
-            successes.append(bool(flag))
+            flags.append(locals_["info"].get("is_success"))
 
     with nullcontext() if seed is None else seeded_rngs(seed, model):
         if seed is not None:
@@ -206,7 +196,7 @@ def evaluate(
         rule=rule,
         episode_lengths=np.asarray(lengths, dtype=np.int64),
         episode_rewards=np.asarray(rewards, dtype=np.float64),
-        successes=np.asarray(successes, dtype=bool) if seen_success_key else None,
+        successes=np.asarray([bool(f) for f in flags]) if any(f is not None for f in flags) else None,
         time_limit=time_limit_of(env),
     )
 
@@ -224,17 +214,13 @@ def evaluate_rules(
 
 def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
     """Read an ``evaluations.csv`` back, with numbers parsed."""
-    out = []
     with open(path, newline="", encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            parsed: dict[str, Any] = dict(row)
-            parsed["trials"] = int(row["trials"]) if row["trials"] else None
-            for key in ("timesteps", "n_episodes"):
-                parsed[key] = int(row[key])
-            for key in CSV_FIELDS[4:]:
-                parsed[key] = float(row[key])
-            out.append(parsed)
-    return out
+        rows: list[dict[str, Any]] = list(csv.DictReader(fh))
+    for row in rows:
+        row["trials"] = int(row["trials"]) if row["trials"] else None
+        row.update({key: int(row[key]) for key in ("timesteps", "n_episodes")})
+        row.update({key: float(row[key]) for key in CSV_FIELDS[4:]})
+    return rows
 
 
 def tag_suffix(rule: str, primary: str) -> str:
@@ -256,11 +242,8 @@ def evaluate_conditions(
 ) -> list[dict[str, Any]]:
     """:func:`evaluate_rules` in the nominal env and in each condition (the robustness test).
 
-    :param model: anything with SB3's ``predict`` (a model, a :class:`FunctionPolicy`)
-    :param conditions: condition name -> kwargs set on top of ``env_kwargs``
-    :param seed: the evaluation seed (the same placements in every condition)
-    :param trials: the ``trials`` column (and ``timesteps`` its own)
-    :return: rows with the keys of :data:`ROBUSTNESS_FIELDS`, ``nominal`` first
+    ``conditions``: name -> kwargs on top of ``env_kwargs``; the same placements (``seed``) in
+    each. Returns rows with the keys of :data:`ROBUSTNESS_FIELDS`, ``nominal`` first.
     """
     rows = []
     for name, kwargs in {"nominal": {}, **conditions}.items():

@@ -1,8 +1,7 @@
-"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer, Ctrl-C deferral.
+"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer, Ctrl-C handling.
 
-Readers (TensorBoard, a sweep's resume, a report) may look at a file while it is written;
-every writer here goes through a temporary file renamed over the destination, so that a
-reader sees the old file or the new one, never half of one.
+Every writer goes through a temporary file renamed over the destination: a reader (TensorBoard,
+a sweep's resume, a report) sees the old file or the new one, never half of one.
 """
 
 from __future__ import annotations
@@ -64,7 +63,6 @@ def write_csv(
     new = not path.exists() or path.stat().st_size == 0
     with open(path, "a", encoding="utf-8") as fh:
         fh.write(text if new else text.split("\n", 1)[1])
-        fh.flush()
 
 
 @contextmanager

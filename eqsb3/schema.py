@@ -4,9 +4,8 @@ The trainer's, a sweep's and a tune config are dataclasses whose type hints are 
 :func:`build` checks a mapping parsed from YAML against them: an unknown key gets the closest
 known one as a suggestion, a wrong type says what was expected and what was found, each as a
 one-line :class:`ConfigError`, ``<dotted key>: expected ..., found ...``. ``--set`` overrides
-(:func:`apply_overrides`) go into the raw mapping first, so a typo there reads the same.
-Not pydantic or cattrs: their errors are several lines in their own vocabulary (an adapter
-to one line is as long as these checks), and pydantic takes ``"3"`` for an integer unless strict.
+(:func:`apply_overrides`) go into the raw mapping first, so a typo there reads the same. Not
+pydantic or cattrs: their errors are several lines (an adapter is as long as these checks).
 """
 
 from __future__ import annotations
@@ -32,8 +31,7 @@ class ConfigError(ValueError):
 
     def __init__(self, key: str, message: str) -> None:
         super().__init__(f"{key}: {message}")
-        self.key = key
-        self.message = message
+        self.key, self.message = key, message
 
 
 # ----------------------------------------------------------------------------- words
@@ -83,10 +81,8 @@ def one_line(exc: BaseException) -> str:
 
 # ----------------------------------------------------------------------------- checking
 def convert(value: Any, tp: Any, key: str) -> Any:
-    """``value`` checked against the type hint ``tp`` and converted.
-
-    :raises ConfigError: when the value does not fit
-    """
+    """``value`` checked against the type hint ``tp`` and converted
+    (raises :class:`ConfigError` when the value does not fit)."""
     origin = get_origin(tp)
     expected = f"expected {describe_type(tp)}, found {describe_value(value)}"
     if tp is Any:
@@ -132,10 +128,8 @@ def convert(value: Any, tp: Any, key: str) -> Any:
 
 
 def build(cls: type, data: Any, prefix: str = "") -> Any:
-    """Build the dataclass ``cls`` from a mapping whose dotted key is ``prefix`` (``""``: the top).
-
-    :raises ConfigError: on an unknown key or a value of the wrong type
-    """
+    """Build the dataclass ``cls`` from a mapping whose dotted key is ``prefix`` (``""``: the top)
+    (raises :class:`ConfigError` on an unknown key or a value of the wrong type)."""
     if not isinstance(data, dict):
         raise ConfigError(prefix or "config", f"expected a mapping, found {describe_value(data)}")
     hints = typing.get_type_hints(cls)
@@ -172,10 +166,8 @@ def check_seeds(key: str, seeds: Sequence[int]) -> None:
 
 # ----------------------------------------------------------------------------- YAML and overrides
 def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
-    """Read a YAML mapping (an empty file is ``{}``).
-
-    :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
-    """
+    """Read a YAML mapping (an empty file is ``{}``)
+    (raises :class:`ConfigError` when the file is unreadable, not YAML, or not a mapping)."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -213,10 +205,8 @@ def dump_yaml(data: dict[str, Any], header: str = "") -> str:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML).
-
-    :raises ConfigError: on a missing ``=``, an empty key part, or a value that is not YAML
-    """
+    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML)
+    (raises :class:`ConfigError` on a missing ``=``, an empty key part, or a value that is not YAML)."""
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
@@ -231,10 +221,8 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def format_override(key: str, value: Any) -> str:
-    """A ``KEY=VALUE`` override (as the trainer's ``--set``) that parses back to ``value``.
-
-    :raises ConfigError: when the value does not survive the round trip (e.g. a multi-line string)
-    """
+    """A ``KEY=VALUE`` override (as the trainer's ``--set``) that parses back to ``value``
+    (raises :class:`ConfigError` when it does not survive the round trip, e.g. a multi-line string)."""
     try:
         text = yaml.safe_dump(value, default_flow_style=True, width=10**9, sort_keys=False).strip()
     except yaml.YAMLError:
@@ -247,10 +235,7 @@ def format_override(key: str, value: Any) -> str:
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
     """Apply ``KEY=VALUE`` overrides in order to a copy of raw config data, creating missing
-    mappings (the schema then reports an unknown key as if it were in the file).
-
-    :raises ConfigError: on a malformed override or one that goes through a non-mapping
-    """
+    mappings (the schema then reports an unknown key as if it were in the file)."""
     data = copy.deepcopy(data)
     for text in overrides:
         key, value = parse_override(text)

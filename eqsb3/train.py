@@ -93,18 +93,13 @@ class RunResult:
 
 
 # ----------------------------------------------------------------------------- helpers
-def algo_label(config: Config) -> str:
-    """The algorithm's part of a run-folder name: the short name, or the class name."""
-    name = config.algo.name
-    return name.rsplit(":", 1)[-1].lower() if ":" in name else name
-
-
 def make_run_dir(log_dir: str | Path, config: Config, seed: int) -> Path:
     """Create ``<log_dir>/<name>/<algo>_seed<N>_<timestamp>/`` (a suffix keeps it unique)."""
     assert config.name is not None
     base = Path(log_dir) / config.name
     base.mkdir(parents=True, exist_ok=True)
-    stem = f"{algo_label(config)}_seed{seed}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    algo = config.algo.name.rsplit(":", 1)[-1].lower()  # the short name, or the class name
+    stem = f"{algo}_seed{seed}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     for i in range(1000):
         path = base / (stem if i == 0 else f"{stem}-{i}")
         with contextlib.suppress(FileExistsError):
@@ -123,11 +118,10 @@ def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
         if ci or not (hasattr(stream, "isatty") and stream.isatty()):
             return False
     if not progress_bar_available():
-        print(
-            f"{PROG}: notice: no progress bar: it needs tqdm and rich (pip install tqdm rich); "
-            "set logging.progress_bar=false to silence this",
-            file=sys.stderr,
+        notice = (
+            "no progress bar: it needs tqdm and rich (pip install tqdm rich); set logging.progress_bar=false"
         )
+        print(f"{PROG}: notice: {notice} to silence this", file=sys.stderr)
         return False
     return True
 
@@ -165,10 +159,7 @@ def construct(key: str, name: str, make: Callable[..., Any], *args: Any, **kwarg
 
 def _trials_at(checkpoint: Path) -> int:
     """Trials done at ``checkpoint``: from its ``.json`` sidecar, or the ``status.json`` beside a
-    final ``model.zip``; else 0.
-
-    :raises ConfigError: when that file exists but cannot be read
-    """
+    final ``model.zip`` (raises :class:`ConfigError` when unreadable); else 0."""
     for path in (checkpoint.with_suffix(".json"), checkpoint.parent / "status.json"):
         if path.is_file():
             try:
@@ -210,33 +201,25 @@ def _close(env: VecEnv | None) -> None:
 
 # ----------------------------------------------------------------------------- one run
 def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, int]:
-    """Construct the algorithm, or load it from ``config.resume``.
-
-    :return: ``(model, trials already done)``
-    :raises ConfigError: when the constructor rejects the config's kwargs, or the checkpoint is unreadable
-    """
+    """``(model, trials already done)``: the algorithm constructed, or loaded from ``config.resume``
+    (raises :class:`ConfigError` when it rejects the config's kwargs or the checkpoint is unreadable)."""
     algo_cls = resolve_algorithm(config.algo.name)
     if config.resume is None:
-        kwargs = copy.deepcopy(config.algo.kwargs)
-        policy_kwargs = copy.deepcopy(config.algo.policy_kwargs) or None
-        verbose, device = config.logging.verbose, config.algo.device
-        model = construct(
-            "algo", algo_cls.__name__, algo_cls, config.algo.policy, env, seed=seed, verbose=verbose,
-            device=device, policy_kwargs=policy_kwargs, **kwargs,
-        )  # fmt: skip
-        return model, 0
+        kwargs = {"seed": seed, "verbose": config.logging.verbose, "device": config.algo.device}
+        kwargs |= {
+            "policy_kwargs": copy.deepcopy(config.algo.policy_kwargs) or None,
+            **copy.deepcopy(config.algo.kwargs),
+        }
+        return construct("algo", algo_cls.__name__, algo_cls, config.algo.policy, env, **kwargs), 0
     checkpoint = resolve_resume(config.resume)
     trials = _trials_at(checkpoint)
     try:
         model = algo_cls.load(checkpoint, env=env, device=config.algo.device, print_system_info=False)
     except LOAD_ERRORS as exc:
+        expected = f"a readable model file, found {checkpoint}"
         if "spaces do not match" in str(exc):  # a model of another env: not a damaged file
-            raise ConfigError(
-                "resume", f"expected values {algo_cls.__name__} accepts, found an error: {one_line(exc)}"
-            ) from None
-        raise ConfigError(
-            "resume", f"expected a readable model file, found {checkpoint}: {one_line(exc)}"
-        ) from None
+            expected = f"values {algo_cls.__name__} accepts, found an error"
+        raise ConfigError("resume", f"expected {expected}: {one_line(exc)}") from None
     # fresh draws (env placements, actions) seeded from (seed, steps done); this also seeds the
     # env's next reset, which the first learn() call makes
     model.set_random_seed(resume_seed(seed, model.num_timesteps))
@@ -249,13 +232,9 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
 def build_callbacks(
     config: Config, run_dir: Path, initial_trials: int, checkpoint: Path | None
 ) -> tuple[list[BaseCallback], dict[str, Any]]:
-    """The run's callbacks, in the order SB3 calls them: unification (part of EQ's update),
-    the trial counter, evaluation, the trial budget, checkpoints, the progress bar.
-
-    :param initial_trials: trials already done (when resuming)
-    :param checkpoint: the checkpoint resumed from (its unification state is loaded)
-    :return: the callbacks, and the named ones (``unification``, ``counter``, ``evaluation``)
-    """
+    """The run's callbacks in the order SB3 calls them (unification, as part of EQ's update, the
+    trial counter, evaluation, the trial budget, checkpoints, the progress bar) and the named ones
+    (``unification``, ``counter``, ``evaluation``); ``checkpoint``'s unification state is loaded."""
     named: dict[str, Any] = {}
     callbacks: list[BaseCallback] = []
     verbose = config.logging.verbose
@@ -303,14 +282,9 @@ def build_callbacks(
         )
         callbacks.append(evaluation)
         if ev.conditions:
-            args = (
-                config.env.id,
-                config.env.kwargs,
-                ev.conditions,
-                run_dir / "robustness.csv",
-                ev.n_episodes,
-            )
-            callbacks.append(RobustnessCallback(*args, ev.rules, ev.seed, ev.n_envs, counter))  # type: ignore[arg-type]
+            robust = {"env_id": config.env.id, "env_kwargs": config.env.kwargs, "conditions": ev.conditions}
+            robust |= {"n_episodes": ev.n_episodes, "rules": ev.rules, "seed": ev.seed, "n_envs": ev.n_envs}
+            callbacks.append(RobustnessCallback(run_dir / "robustness.csv", counter, **robust))
     if config.budget.n_episodes is not None:
         callbacks.append(StopTrainingOnMaxTrials(config.budget.n_episodes, initial_trials, verbose=verbose))
     ck = config.callbacks.checkpoint
@@ -351,11 +325,8 @@ def total_timesteps(config: Config, model: BaseAlgorithm, trials_done: int) -> i
 
 def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
     """Train one seed of a config that passed :func:`~eqsb3.config.check_config`, in its own run folder.
-
-    A constructor that rejects the config (the algorithm's, a callback's) raises
-    :class:`ConfigError` and leaves no run folder. A Ctrl-C still saves model.zip and marks
-    the run ``interrupted``; any other error marks it ``failed`` and propagates.
-    """
+    A constructor rejecting the config raises :class:`ConfigError` and leaves no run folder; a
+    Ctrl-C saves model.zip and marks the run ``interrupted``; another error marks it ``failed``."""
     started = time.time()
     run_config = copy.deepcopy(config)
     run_config.seeds = [seed]
