@@ -73,8 +73,8 @@ class StopTrainingOnMaxTrials(TrialCounterMixin, StopTrainingOnMaxEpisodes):
 
 
 class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
-    """SB3's :class:`CheckpointCallback` (``kwargs``: its ``save_replay_buffer``, ``verbose``), also
-    saving EQ's ``unification`` state and, last, ``<prefix>_<N>_steps.json`` (timesteps, trials):
+    """SB3's :class:`CheckpointCallback` (without VecNormalize statistics), also saving EQ's
+    ``unification`` state and, last, ``<prefix>_<N>_steps.json`` (timesteps, trials):
     the checkpoint is complete. It falls due every ``save_freq`` env steps (over ``n_envs``) and
     is written at the next rollout start, once every step it counts has been learned from (SB3's
     saves in ``on_step``, before the step is stored: a resume would lose it).
@@ -88,9 +88,12 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
         name_prefix: str = "model",
         unification: BaseCallback | None = None,
         initial_trials: int = 0,
-        **kwargs: Any,
+        save_replay_buffer: bool = False,
+        verbose: int = 0,
     ) -> None:
-        super().__init__(max(save_freq // n_envs, 1), save_path, name_prefix, **kwargs)
+        super().__init__(
+            max(save_freq // n_envs, 1), save_path, name_prefix, save_replay_buffer, verbose=verbose
+        )
         self.unification = unification
         self.n_trials = initial_trials
         self.due = False
@@ -255,10 +258,9 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
             if result.successes is not None:
                 self.logger.record(f"eval/success_rate{suffix}", result.success_rate)
             if self.verbose >= 1:
-                print(
-                    f"Eval after {self.n_trials} trials ({self.num_timesteps} steps), {rule}: "
-                    f"steps to goal {result.mean_steps_to_goal:.1f}, success {result.success_rate:.2f}"
-                )
+                where = f"after {self.n_trials} trials ({self.num_timesteps} steps), {rule}"
+                r = result
+                print(f"Eval {where}: steps to goal {r.mean_steps_to_goal:.1f}, success {r.success_rate:.2f}")
         self.logger.record("eval/trials", self.n_trials)
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(self.num_timesteps)

@@ -351,22 +351,16 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         raise
     status = "failed"
     try:
-        header = (
-            f"Resolved config of run {run_dir.name}; repeat it with\n"
-            f"python -m eqsb3.train --config {run_dir / 'config.yaml'}"
-        )
+        repeat = f"python -m eqsb3.train --config {run_dir / 'config.yaml'}"
+        header = f"Resolved config of run {run_dir.name}; repeat it with\n{repeat}"
         write_text_atomic(run_dir / "config.yaml", dump_config(run_config, header=header))
         _write_status(run_dir, "running", run_config, seed, model, initial_trials, started)
         formats = ["csv", *(["tensorboard"] if run_config.logging.tensorboard else [])]
-        model.set_logger(
-            configure(str(run_dir), formats + (["stdout"] if run_config.logging.verbose else []))
-        )
+        formats += ["stdout"] if run_config.logging.verbose else []
+        model.set_logger(configure(str(run_dir), formats))
         steps = total_timesteps(run_config, model, initial_trials)
-        print(
-            f"{PROG}: {run_config.name} seed {seed}: training {run_config.algo.name} on "
-            f"{run_config.env.id} -> {run_dir}",
-            flush=True,
-        )
+        what = f"{run_config.name} seed {seed}: training {run_config.algo.name} on {run_config.env.id}"
+        print(f"{PROG}: {what} -> {run_dir}", flush=True)
         interrupt = StopTrainingOnInterrupt(PROG)
         with interrupt.catching_sigint():
             model.learn(
