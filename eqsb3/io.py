@@ -1,8 +1,7 @@
-"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer, Ctrl-C deferral.
+"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer, Ctrl-C handling.
 
-Readers (TensorBoard, a sweep's resume, a report) may look at a file while it is written;
-every writer here goes through a temporary file renamed over the destination, so that a
-reader sees the old file or the new one, never half of one.
+Every writer goes through a temporary file renamed over the destination: a reader (TensorBoard,
+a sweep's resume, a report) sees the old file or the new one, never half of one.
 """
 
 from __future__ import annotations
@@ -64,24 +63,30 @@ def write_csv(
     new = not path.exists() or path.stat().st_size == 0
     with open(path, "a", encoding="utf-8") as fh:
         fh.write(text if new else text.split("\n", 1)[1])
-        fh.flush()
 
 
 @contextmanager
-def deferred_sigint() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) until the block is done, then deliver it to the handler that
-    was in place (by default Python's, which raises ``KeyboardInterrupt``).
-
-    Outside the main thread (where signal handlers cannot be set) it does nothing.
-    """
+def handling_sigint(handler: Any) -> Iterator[None]:
+    """``handler`` for SIGINT (Ctrl-C) within the block, the previous one restored after; outside
+    the main thread (where signal handlers cannot be set: a Ray trial, a thread pool) nothing."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    previous = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
+def deferred_sigint() -> Iterator[None]:
+    """Hold a Ctrl-C until the block is done, then deliver it to the handler that was in place
+    (by default Python's, which raises ``KeyboardInterrupt``)."""
+    received: list[int] = []
+    try:
+        with handling_sigint(lambda signum, frame: received.append(signum)):
+            yield
+    finally:
         if received:
             signal.raise_signal(signal.SIGINT)

@@ -1,18 +1,11 @@
 """Typed YAML -> dataclasses, with one-line errors: the machinery under every config of eqsb3.
 
-The trainer's config (:mod:`eqsb3.config`), a sweep (:mod:`eqsb3.sweep`) and a tune config
-(:mod:`eqsb3.tune`) are dataclasses whose type hints are the schema. :func:`build` checks a
-mapping parsed from YAML against them: an unknown key gets the closest known one as a
-suggestion, a wrong type says what was expected and what was found, and every problem is a
-:class:`ConfigError` whose message is one line, ``<dotted key>: <expected ..., found ...>``.
-``--set KEY=VALUE`` overrides (:func:`apply_overrides`) are applied to the raw mapping first,
-so a typo'd override is reported exactly like one written in the file.
-
-Why not pydantic or cattrs: both were measured against this (see the README's design
-notes): their errors are several lines with the library's own vocabulary and need an adapter
-of about the same size to read as one line with a suggestion, pydantic accepts ``"3"`` for an
-integer unless made strict, and either adds a compiled dependency; the checks here are about
-120 lines.
+The trainer's, a sweep's and a tune config are dataclasses whose type hints are the schema.
+:func:`build` checks a mapping parsed from YAML against them: an unknown key gets the closest
+known one as a suggestion, a wrong type says what was expected and what was found, each as a
+one-line :class:`ConfigError`, ``<dotted key>: expected ..., found ...``. ``--set`` overrides
+(:func:`apply_overrides`) go into the raw mapping first, so a typo there reads the same. Not
+pydantic or cattrs: their errors are several lines (an adapter is as long as these checks).
 """
 
 from __future__ import annotations
@@ -38,8 +31,7 @@ class ConfigError(ValueError):
 
     def __init__(self, key: str, message: str) -> None:
         super().__init__(f"{key}: {message}")
-        self.key = key
-        self.message = message
+        self.key, self.message = key, message
 
 
 # ----------------------------------------------------------------------------- words
@@ -89,10 +81,8 @@ def one_line(exc: BaseException) -> str:
 
 # ----------------------------------------------------------------------------- checking
 def convert(value: Any, tp: Any, key: str) -> Any:
-    """Check ``value`` against the type hint ``tp`` and return it converted.
-
-    :raises ConfigError: when the value does not fit
-    """
+    """``value`` checked against the type hint ``tp`` and converted
+    (raises :class:`ConfigError` when the value does not fit)."""
     origin = get_origin(tp)
     expected = f"expected {describe_type(tp)}, found {describe_value(value)}"
     if tp is Any:
@@ -138,14 +128,8 @@ def convert(value: Any, tp: Any, key: str) -> Any:
 
 
 def build(cls: type, data: Any, prefix: str = "") -> Any:
-    """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
-
-    :param cls: a schema dataclass
-    :param data: the mapping parsed from YAML
-    :param prefix: dotted key of this section (``""`` for the top level)
-    :return: an instance of ``cls``
-    :raises ConfigError: on an unknown key or a value of the wrong type
-    """
+    """Build the dataclass ``cls`` from a mapping whose dotted key is ``prefix`` (``""``: the top)
+    (raises :class:`ConfigError` on an unknown key or a value of the wrong type)."""
     if not isinstance(data, dict):
         raise ConfigError(prefix or "config", f"expected a mapping, found {describe_value(data)}")
     hints = typing.get_type_hints(cls)
@@ -161,10 +145,7 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
 
 
 def check_positive(key: str, value: int | None, allow_none: bool = True) -> None:
-    """A count must be a positive integer (or null where ``allow_none``).
-
-    :raises ConfigError: otherwise
-    """
+    """:raises ConfigError: unless ``value`` is a positive integer (or null where ``allow_none``)"""
     if value is None and allow_none:
         return
     if value is None or value < 1:
@@ -172,29 +153,21 @@ def check_positive(key: str, value: int | None, allow_none: bool = True) -> None
 
 
 def check_folder_name(key: str, name: str | None) -> None:
-    """A name that becomes a folder: non-empty, no ``/``, not ``.`` or ``..``.
-
-    :raises ConfigError: otherwise
-    """
+    """:raises ConfigError: unless ``name`` can be a folder: non-empty, no ``/``, not ``.`` or ``..``"""
     if not name or "/" in name or name in {".", ".."}:
         raise ConfigError(key, f"expected a folder name without '/', found {describe_value(name)}")
 
 
 def check_seeds(key: str, seeds: Sequence[int]) -> None:
-    """Seeds: a non-empty list of distinct non-negative integers.
-
-    :raises ConfigError: otherwise
-    """
+    """:raises ConfigError: unless ``seeds`` is a non-empty list of distinct non-negative integers"""
     if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
         raise ConfigError(key, f"expected distinct non-negative integers, found {list(seeds)}")
 
 
 # ----------------------------------------------------------------------------- YAML and overrides
 def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
-    """Read a YAML mapping.
-
-    :raises ConfigError: when the file is unreadable, not YAML, or not a mapping
-    """
+    """Read a YAML mapping (an empty file is ``{}``)
+    (raises :class:`ConfigError` when the file is unreadable, not YAML, or not a mapping)."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -232,10 +205,8 @@ def dump_yaml(data: dict[str, Any], header: str = "") -> str:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML).
-
-    :raises ConfigError: on a missing ``=``, an empty key part, or a value that is not YAML
-    """
+    """Parse one ``--set KEY=VALUE`` (dotted key; the value is parsed as YAML)
+    (raises :class:`ConfigError` on a missing ``=``, an empty key part, or a value that is not YAML)."""
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
@@ -250,10 +221,8 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def format_override(key: str, value: Any) -> str:
-    """A ``KEY=VALUE`` override (as the trainer's ``--set``) that parses back to ``value``.
-
-    :raises ConfigError: when the value does not survive the round trip (e.g. a multi-line string)
-    """
+    """A ``KEY=VALUE`` override (as the trainer's ``--set``) that parses back to ``value``
+    (raises :class:`ConfigError` when it does not survive the round trip, e.g. a multi-line string)."""
     try:
         text = yaml.safe_dump(value, default_flow_style=True, width=10**9, sort_keys=False).strip()
     except yaml.YAMLError:
@@ -265,16 +234,8 @@ def format_override(key: str, value: Any) -> str:
 
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
-    """Apply ``--set`` overrides to raw config data (before the schema checks them).
-
-    Missing intermediate mappings are created, so an unknown key (``algo.nme=...``) is
-    reported by the schema exactly like one written in the file.
-
-    :param data: raw config mapping (not modified)
-    :param overrides: ``KEY=VALUE`` strings, applied in order
-    :return: a new mapping with the overrides applied
-    :raises ConfigError: on a malformed override or one that goes through a non-mapping
-    """
+    """Apply ``KEY=VALUE`` overrides in order to a copy of raw config data, creating missing
+    mappings (the schema then reports an unknown key as if it were in the file)."""
     data = copy.deepcopy(data)
     for text in overrides:
         key, value = parse_override(text)
