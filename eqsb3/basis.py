@@ -158,17 +158,23 @@ def sequential_td_update(
     :return: the temporal-difference errors ``td_i`` (eq. 9)
     """
     n = len(actions)
+    if n == 1:  # one env: no later transition to correct, one column of w to change
+        a = actions[0]
+        q_cur, q_next = (out @ w).tolist()[0], (out_next @ w).tolist()[0]  # eq. 3 at x and x'
+        td = rewards[0] + discounts[0] * max(q_next) - q_cur[a]  # eqs. 9, 11
+        column = w[:, a]
+        column += (alpha * td) * phi[0]  # eq. 10: N_m(x) = alpha * phi_m(x); eq. 9, in place
+        return [td]
     q_cur = (out @ w).tolist()  # eq. 3 at x_i
     q_next = (out_next @ w).tolist()  # eq. 3 at x'_i
-    if n > 1:
-        g_cur = (phi @ out.T).tolist()  # [i][j] = <phi_i, out_j>
-        g_next = (phi @ out_next.T).tolist()
+    g_cur = (phi @ out.T).tolist()  # [i][j] = <phi_i, out_j>
+    g_next = (phi @ out_next.T).tolist()
     steps, errors = [], []
     for i in range(n):
         a = actions[i]
         td = rewards[i] + discounts[i] * max(q_next[i]) - q_cur[i][a]  # eqs. 9, 11
         step = alpha * td  # eq. 10: N_m(x) = alpha * phi_m(x)
-        if n > 1 and step != 0.0:
+        if step != 0.0:
             gc, gn = g_cur[i], g_next[i]
             for j in range(i + 1, n):  # what later transitions read after this update
                 q_next[j][a] += step * gn[j]  # M(x'_j) looks at every action
@@ -176,12 +182,9 @@ def sequential_td_update(
                     q_cur[j][a] += step * gc[j]
         steps.append(step)
         errors.append(td)
-    if n == 1:
-        w[:, actions[0]] += steps[0] * phi[0]  # eq. 9
-    else:
-        # eq. 9 for every transition, applied in order: ufunc.at is unbuffered, so two updates
-        # of one weight add up as (w + s_1) + s_2, to the bit as one call per transition would
-        np.add.at(w.T, actions, np.asarray(steps)[:, None] * phi)
+    # eq. 9 for every transition, applied in order: ufunc.at is unbuffered, so two updates
+    # of one weight add up as (w + s_1) + s_2, to the bit as one call per transition would
+    np.add.at(w.T, np.asarray(actions, dtype=np.intp), np.asarray(steps)[:, None] * phi)
     return errors
 
 
@@ -256,6 +259,17 @@ def value_gap_temperature(u_at_centers: np.ndarray, factor: float) -> float:
     return temperature if 0.0 < temperature < np.inf else 1.0
 
 
+def center_distances(centers: np.ndarray, precisions: np.ndarray) -> np.ndarray:
+    """Squared Mahalanobis distances between the centres (eq. 15), in the first one's metric.
+
+    :param centers: shape (N, d)
+    :param precisions: shape (N, d, d)
+    :return: shape (N, N), entry [n, m] = d_n^2(mu_m)
+    """
+    diff = centers[None, :, :] - centers[:, None, :]  # [n, m] = mu_m - mu_n
+    return np.einsum("nmi,nij,nmj->nm", diff, precisions, diff)  # eq. 15, [n, m] = d_n^2(mu_m)
+
+
 def similarity_matrix(
     centers: np.ndarray,
     precisions: np.ndarray,
@@ -263,6 +277,7 @@ def similarity_matrix(
     temperature: float,
     a: float,
     b: float,
+    distances: np.ndarray | None = None,
 ) -> np.ndarray:
     """The similarities ``s_n(m)`` (eq. 16) of every ordered pair of basis functions.
 
@@ -277,14 +292,15 @@ def similarity_matrix(
     :param temperature: ``T`` of eq. 27
     :param a: weight of the K-L term
     :param b: weight of the distance term
+    :param distances: :func:`center_distances` of ``centers`` and ``precisions`` when the
+        caller keeps them (they change only with the basis, not with the weights)
     :return: shape (N, N), entry [n, m] = s_n(m)
     """
     log_p = log_boltzmann(u_at_centers, temperature)  # eqs. 12-13
     kl = kl_divergence(log_p[:, None, :], log_p[None, :, :])  # eq. 14, [n, m] = I(P_n; P_m)
-    diff = centers[None, :, :] - centers[:, None, :]  # [n, m] = mu_m - mu_n
-    d2 = np.einsum("nmi,nij,nmj->nm", diff, precisions, diff)  # eq. 15, [n, m] = d_n^2(mu_m)
+    d2 = center_distances(centers, precisions) if distances is None else distances  # eq. 15
     s = np.exp(-a * kl - b * d2)  # eq. 16
-    np.fill_diagonal(s, 0.0)
+    s.flat[:: s.shape[1] + 1] = 0.0  # the diagonal (np.fill_diagonal's own way)
     return s
 
 

@@ -332,10 +332,14 @@ class EQ(OffPolicyAlgorithm):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Boltzmann action selection (eq. 27) straight from the policy's numpy views."""
-        assert isinstance(self._last_obs, np.ndarray)
-        b, phi = self._features_of(self._last_obs)
-        u = self.policy.utilities(b, phi)
-        action = self.policy.select_actions(u, deterministic=False, gumbel=self._next_gumbel(u.shape))
+        obs = self._last_obs
+        assert isinstance(obs, np.ndarray)
+        policy = self.policy
+        # the features of obs were cached by the previous _store_transition (x' then, x now)
+        if obs.tobytes() != self._cache_key or self._cache_version != policy.version:
+            self._features_of(obs)
+        u = policy.utilities(self._cache_b, self._cache_phi)  # type: ignore[arg-type]
+        action = policy.select_actions(u, deterministic=False, gumbel=self._next_gumbel(u.shape))
         return action, action
 
     def _next_gumbel(self, shape: tuple[int, ...]) -> np.ndarray:
@@ -372,14 +376,17 @@ class EQ(OffPolicyAlgorithm):
         policy = self.policy
         # x: the observations the actions were chosen in (features cached at action time,
         # recomputed if a merge changed the basis since)
-        b, phi = self._features_of_chosen()
+        if self._cache_version == policy.version:
+            b, phi = self._cache_b, self._cache_phi
+        else:
+            b, phi = self._features_of_chosen()
         # x': the next observations; for an env whose episode ended, VecEnv already reset it
         # and SB3 passes the terminal observation in its info. Their features stay cached for
         # the next action.
         self._last_obs = new_obs
         b_next, phi_next = self._features_of(new_obs)
         discounts = [self.gamma] * len(dones)
-        if np.count_nonzero(dones):
+        if True in dones.tolist():
             b_next, phi_next = b_next.copy(), phi_next.copy()
             for i in np.flatnonzero(dones):
                 # terminal transitions do not bootstrap; time-limit truncations do
@@ -401,7 +408,7 @@ class EQ(OffPolicyAlgorithm):
             out,
             phi,
             out_next,
-            buffer_action.reshape(-1).tolist(),
+            (buffer_action if buffer_action.ndim == 1 else buffer_action.reshape(-1)).tolist(),
             reward.tolist(),
             discounts,
             float(self.lr_schedule(self._current_progress_remaining)),

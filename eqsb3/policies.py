@@ -222,6 +222,9 @@ class RBFPolicy(BasePolicy):
         off_diag = self.cov_np - np.einsum("nii->ni", self.cov_np)[..., None] * np.eye(self.cov_np.shape[-1])
         self._diagonal = bool(np.all(off_diag == 0))
         self._half_inv_var: np.ndarray = -0.5 * np.einsum("nii->ni", self.precisions)
+        # the same numbers axis by axis, (d, N), for the one-observation path of features()
+        self._mu_t: np.ndarray = np.ascontiguousarray(self.mu_np.T)
+        self._half_inv_var_t: np.ndarray = np.ascontiguousarray(self._half_inv_var.T)
         self.version += 1
 
     def _apply(self, fn: Any, recurse: bool = True) -> RBFPolicy:
@@ -336,21 +339,25 @@ class RBFPolicy(BasePolicy):
             return b, b
         # this runs once per step: in-place ufuncs keep it to a few numpy calls
         if self._diagonal and x.shape[0] == 1:
-            # one observation (a step of one env): the same arithmetic on (N, d), bit for bit
-            diff = x[0] - self.mu_np
+            # one observation (a step of one env): the same arithmetic on (d, N), bit for bit
+            diff = x.T - self._mu_t
             np.multiply(diff, diff, out=diff)
-            np.multiply(diff, self._half_inv_var, out=diff)
-            z1 = np.add.reduce(diff, axis=1)  # -d^2 / 2, eq. 15
+            np.multiply(diff, self._half_inv_var_t, out=diff)
+            d = diff.shape[0]
+            if d == 2:  # numpy reduces two numbers to their sum, one number to itself
+                z1 = diff[0:1] + diff[1:2]  # -d^2 / 2, eq. 15, shape (1, N)
+            else:
+                z1 = diff[0:1] if d == 1 else np.add.reduce(diff, axis=0, keepdims=True)
             b1 = np.exp(z1)  # eq. 5
-            total1 = np.add.reduce(b1)
+            total1 = np.add.reduce(b1, axis=None)
             if total1 > 1e-250:
-                return b1[None], (b1 / total1)[None]  # eq. 10
-            return b1[None], bf.normalized_gaussian_activations(-2.0 * z1[None])  # eq. 10
+                return b1, b1 / total1  # eq. 10
+            return b1, bf.normalized_gaussian_activations(-2.0 * z1)  # eq. 10
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
             np.multiply(diff, diff, out=diff)
             np.multiply(diff, self._half_inv_var, out=diff)
-            z = np.add.reduce(diff, axis=2)  # -d^2 / 2, eq. 15 with diagonal covariances
+            z = _sum_last_axis(diff)  # -d^2 / 2, eq. 15 with diagonal covariances
         else:
             z = -0.5 * bf.mahalanobis_sq(x, self.mu_np, self.precisions)  # eq. 15
         b = np.exp(z)  # eq. 5
@@ -394,3 +401,14 @@ class RBFPolicy(BasePolicy):
 
     def forward(self, obs: th.Tensor, deterministic: bool = False) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
+
+
+def _sum_last_axis(a: np.ndarray) -> np.ndarray:
+    """``np.add.reduce(a, axis=-1)`` to the bit, cheaper on the 1- and 2-D observations of the
+    shipped tasks: numpy reduces two numbers to their sum and one number to itself."""
+    d = a.shape[-1]
+    if d == 2:
+        return a[..., 0] + a[..., 1]
+    if d == 1:
+        return a[..., 0]
+    return np.add.reduce(a, axis=-1)

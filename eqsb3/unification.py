@@ -131,6 +131,11 @@ class UnificationCallback(BaseCallback):
         self.figure_seconds = 0.0
         self._figure_clock: float | None = None  # when the first figure was drawn
         self._figure_pending = False
+        # the activations at the centres and center_distances, for _basis_policy at _basis_version
+        self._basis_policy: Any = None
+        self._basis_version = -1
+        self._center_features: tuple[np.ndarray, np.ndarray] | None = None
+        self._center_distances: np.ndarray | None = None
 
     # ------------------------------------------------------------------ SB3 hooks
     def _on_training_start(self) -> None:
@@ -223,11 +228,24 @@ class UnificationCallback(BaseCallback):
         return self.model.policy.temperature if self.temperature is None else self.temperature
 
     def similarities(self) -> np.ndarray:
-        """``s_n(m)`` (eq. 16) for the model's current basis, shape (N, N)."""
+        """``s_n(m)`` (eq. 16) for the model's current basis, shape (N, N).
+
+        The activations at the centres and the centre-to-centre distances depend on the basis
+        only: they are computed once per basis version (``policy.version``), and only the
+        values ``U(mu_n, .)`` (the weights) are evaluated at every update.
+        """
         policy = self.model.policy
-        u = policy.q_values(policy.mu_np)  # U(mu_n, .): eqs. 12-13 at the centres
+        if self._basis_policy is not policy or self._basis_version != policy.version:
+            x = np.asarray(policy.mu_np, dtype=np.float64).reshape(-1, policy.observation_space.shape[0])
+            self._center_features = policy.features(x)
+            self._center_distances = bf.center_distances(policy.mu_np, policy.precisions)
+            self._basis_policy, self._basis_version = policy, policy.version
+        assert self._center_features is not None
+        u = policy.utilities(*self._center_features)  # U(mu_n, .): eqs. 12-13 at the centres
         temperature = self.kl_temperature(u)
-        return bf.similarity_matrix(policy.mu_np, policy.precisions, u, temperature, self.a, self.b)
+        return bf.similarity_matrix(
+            policy.mu_np, policy.precisions, u, temperature, self.a, self.b, self._center_distances
+        )
 
     def update(self, ticks: int = 1) -> bool:
         """Advance ``t`` by ``ticks`` (eq. 18), then merge the most similar pair if above ``th``.
@@ -243,7 +261,7 @@ class UnificationCallback(BaseCallback):
         n_basis = self.S.shape[0]
         if n_basis <= max(self.min_basis, 1):
             return False
-        n, m = np.unravel_index(int(np.argmax(self.S)), self.S.shape)
+        n, m = divmod(int(np.argmax(self.S)), n_basis)  # the row and column of the largest S_nm
         if not self.S[n, m] > self.threshold:
             return False
         self.merge(int(n), int(m))

@@ -11,7 +11,9 @@ Measures, on the same env (the ball task by default):
   callback that never merges (``threshold=inf``: ``S`` is kept up to date, the basis stays
   at 16), for the callback's own per-step cost, ``1/eq_no_merge - 1/eq_no_callback``;
 - ``dqn``: SB3 DQN with ``train_freq=1`` (one gradient step per env step);
-- ``eq_x8``: EQ as ``eq`` on 8 vectorized envs (DummyVecEnv), steps counted over all envs.
+- ``eq_x8``: EQ as ``eq`` on 8 vectorized envs (DummyVecEnv), steps counted over all envs;
+- ``random_x8``: ``random`` on the same 8 envs, for how far SB3's own loop gains from 8 envs
+  (``random_x8 / random``, no target: the env steps and SB3's per-env work do not shrink).
 
 Each measurement is repeated ``--repeats`` times, interleaved so that load on the machine
 hits all of them alike, and the median is reported. Prints the ratios and, with
@@ -102,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
             args.dqn_steps,
         ),
         "eq_x8": (eq(8), args.steps),
+        "random_x8": (
+            lambda: (DQN("MlpPolicy", vec(8), learning_starts=10**9, train_freq=chunk, seed=0), None),
+            args.steps,
+        ),
     }
     results: dict[str, list[tuple[float, float]]] = {name: [] for name in builds}
     for _ in range(args.repeats):
@@ -115,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             "eq / random": med["eq"] / med["random"],
             "eq / dqn": med["eq"] / med["dqn"],
             "eq_x8 / eq": med["eq_x8"] / med["eq"],
+            "random_x8 / random": med["random_x8"] / med["random"],
         }
 
     def callback_us(med: dict[str, float]) -> float:
@@ -142,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
         *[
             f"| {name} | {value:.2f} | {by_cpu[name]:.2f} | >= {TARGETS[name]:g} | "
             f"{'yes' if value >= TARGETS[name] else 'NO'} |"
+            if name in TARGETS
+            else f"| {name} | {value:.2f} | {by_cpu[name]:.2f} | - | - |"
             for name, value in by_wall.items()
         ],
     ]
