@@ -3,7 +3,9 @@
 ``random``: SB3's off-policy loop acting at random without training (DQN before
 ``learning_starts``) in EQ's 128-step chunks, the ceiling here; ``eq``: EQ, 4 x 4 Gaussians and
 the unification callback; ``eq_no_callback`` / ``eq_no_merge`` (``threshold=inf``): the callback's
-own per-step cost; ``dqn``: SB3 DQN, ``train_freq=1``; ``eq_x8``: ``eq`` on 8 vectorized envs.
+own per-step cost; ``dqn``: SB3 DQN, ``train_freq=1``; ``eq_x8``: ``eq`` on 8 vectorized envs;
+``random_x8``: ``random`` on the same 8 envs (``random_x8 / random``, no target: how far SB3's own
+loop gains from 8 envs, whose steps and per-env work do not shrink).
 Interleaved repeats, medians; the ratios are only meaningful on a quiet machine.
 
 Usage: ``python scripts/bench_throughput.py [--steps 20000] [--repeats 3] [--output FILE]``
@@ -81,6 +83,10 @@ def main(argv: list[str] | None = None) -> int:
             args.dqn_steps,
         ),
         "eq_x8": (eq(8), args.steps),
+        "random_x8": (
+            lambda: (DQN("MlpPolicy", vec(8), learning_starts=10**9, train_freq=chunk, seed=0), None),
+            args.steps,
+        ),
     }
     results: dict[str, list[tuple[float, float]]] = {name: [] for name in builds}
     for _ in range(args.repeats):
@@ -90,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         {name: statistics.median(v[i] for v in values) for name, values in results.items()} for i in (0, 1)
     )
     pairs = {"eq / random": ("eq", "random"), "eq / dqn": ("eq", "dqn"), "eq_x8 / eq": ("eq_x8", "eq")}
+    pairs["random_x8 / random"] = ("random_x8", "random")
     ratios = {name: (wall[a] / wall[b], cpu[a] / cpu[b]) for name, (a, b) in pairs.items()}
     own = [1e6 * (1.0 / med["eq_no_merge"] - 1.0 / med["eq_no_callback"]) for med in (wall, cpu)]
     plain_us, update_us = callback_parts(vec())
@@ -110,7 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         "",
     ]
     body = [
-        [n, f"{w:.2f}", f"{c:.2f}", f">= {TARGETS[n]:g}", "yes" if w >= TARGETS[n] else "NO"]
+        [
+            n,
+            f"{w:.2f}",
+            f"{c:.2f}",
+            *((f">= {TARGETS[n]:g}", "yes" if w >= TARGETS[n] else "NO") if n in TARGETS else ("-", "-")),
+        ]
         for n, (w, c) in ratios.items()
     ]
     lines += md_table(["ratio", "wall", "CPU", "target", "met (wall)"], body, "lrrrc")[:-1]
