@@ -229,9 +229,9 @@ def _check_values(config: Config) -> None:
         raise ConfigError("callbacks.evaluation.seed", f"expected a non-negative integer, found {ev.seed}")
     for name, kwargs in ev.conditions.items():
         if not isinstance(kwargs, dict):
+            found = f"found {kwargs!r}"
             raise ConfigError(
-                f"callbacks.evaluation.conditions.{name}",
-                f"expected a mapping of env kwargs, found {kwargs!r}",
+                f"callbacks.evaluation.conditions.{name}", f"expected a mapping of env kwargs, {found}"
             )
     uni = config.callbacks.unification
     if not 0.0 <= uni.beta <= 1.0:
@@ -261,11 +261,10 @@ def find_config(path_or_name: str | None) -> Path:
         return path
     if path_or_name in shipped:
         return shipped[path_or_name]
-    names = ", ".join(sorted(shipped)) or "none"
+    names = f"({', '.join(sorted(shipped)) or 'none'}){suggest(path.stem, list(shipped))}"
     raise ConfigError(
         "--config",
-        f"expected a YAML file or a shipped config name ({names}){suggest(path.stem, list(shipped))}, "
-        f"found no such file {path_or_name!r}",
+        f"expected a YAML file or a shipped config name {names}, found no such file {path_or_name!r}",
     )
 
 
@@ -327,10 +326,8 @@ def run_config_of(resume: str) -> Path:
     for folder in (zip_path.parent, zip_path.parent.parent):
         if (folder / "config.yaml").is_file():
             return folder / "config.yaml"
-    raise ConfigError(
-        "--resume",
-        f"expected a config.yaml beside the checkpoint or its run folder; pass --config ({resume!r})",
-    )
+    expected = "expected a config.yaml beside the checkpoint or its run folder"
+    raise ConfigError("--resume", f"{expected}; pass --config ({resume!r})")
 
 
 # ----------------------------------------------------------------------------- semantics
@@ -340,10 +337,9 @@ def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
     if name not in ALGORITHMS and ":" not in name:
+        hint = suggest(name.lower(), list(ALGORITHMS))
         raise ConfigError(
-            "algo.name",
-            f"expected one of {', '.join(ALGORITHMS)} or module:Class"
-            f"{suggest(name.lower(), list(ALGORITHMS))}, found {name!r}",
+            "algo.name", f"expected one of {', '.join(ALGORITHMS)} or module:Class{hint}, found {name!r}"
         )
     target = ALGORITHMS.get(name, name)
     cls = _import_object(target, "algo.name")
@@ -362,10 +358,8 @@ def _import_object(target: str, key: str) -> Any:
     except ModuleNotFoundError as exc:
         top = (exc.name or module_name).split(".")[0]
         if top in OPTIONAL_EXTRAS:
-            raise ConfigError(
-                key,
-                f"expected {top} to be installed for {target!r}: pip install 'eqsb3[{OPTIONAL_EXTRAS[top]}]'",
-            ) from None
+            install = f"pip install 'eqsb3[{OPTIONAL_EXTRAS[top]}]'"
+            raise ConfigError(key, f"expected {top} to be installed for {target!r}: {install}") from None
         raise ConfigError(key, f"expected an importable module, found {module_name!r} ({exc})") from None
     try:
         return getattr(module, attr)
@@ -380,11 +374,10 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
         return aliases[name]
     if ":" in name:
         return _import_object(name, "algo.policy")
-    raise ConfigError(
-        "algo.policy",
-        f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class"
-        f"{suggest(name, list(aliases))}, found {name!r}",
+    expected = (
+        f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class{suggest(name, list(aliases))}"
     )
+    raise ConfigError("algo.policy", f"{expected}, found {name!r}")
 
 
 def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[str]) -> None:
@@ -400,10 +393,8 @@ def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[st
         return  # **kwargs all the way up: anything goes
     for name in kwargs:
         if name not in names:
-            raise ConfigError(
-                f"{key}.{name}",
-                f"expected an argument of {cls.__name__}{suggest(name, names)}, found an unknown one",
-            )
+            expected = f"expected an argument of {cls.__name__}{suggest(name, names)}"
+            raise ConfigError(f"{key}.{name}", f"{expected}, found an unknown one")
 
 
 def check_config(config: Config) -> Config:
@@ -425,39 +416,31 @@ def check_config(config: Config) -> Config:
         try:
             importlib.import_module(module_name)
         except ImportError as exc:
-            raise ConfigError(
-                "env.id", f"expected an importable module before ':', found {module_name!r} ({exc})"
-            ) from None
+            found = f"found {module_name!r} ({exc})"
+            raise ConfigError("env.id", f"expected an importable module before ':', {found}") from None
     if bare_id not in registry:
-        raise ConfigError(
-            "env.id",
-            f"expected a registered Gymnasium env id{suggest(bare_id, list(registry))}, found {env_id!r}",
-        )
+        expected = f"expected a registered Gymnasium env id{suggest(bare_id, list(registry))}"
+        raise ConfigError("env.id", f"{expected}, found {env_id!r}")
     conditions = config.callbacks.evaluation.conditions
     checks = {"env.kwargs": {}, **{f"callbacks.evaluation.conditions.{n}": k for n, k in conditions.items()}}
     for key, kwargs in checks.items():  # the training env, then each robustness condition
         try:
             env = gym.make(env_id, **{**config.env.kwargs, **kwargs})
         except Exception as exc:
-            raise ConfigError(
-                key, f"expected arguments {env_id} accepts, found an error: {one_line(exc)}"
-            ) from None
+            found = f"found an error: {one_line(exc)}"
+            raise ConfigError(key, f"expected arguments {env_id} accepts, {found}") from None
         if key == "env.kwargs":
             time_limit = env.spec.max_episode_steps if env.spec is not None else None
         env.close()
     if config.budget.n_timesteps is None and time_limit is None:
-        raise ConfigError(
-            "budget.n_timesteps",
-            f"expected an integer ({env_id} has no time limit: n_episodes alone bounds nothing), found null",
-        )
+        expected = f"expected an integer ({env_id} has no time limit: n_episodes alone bounds nothing)"
+        raise ConfigError("budget.n_timesteps", f"{expected}, found null")
 
     algo_cls = resolve_algorithm(config.algo.name)
     for name in config.algo.kwargs:
         if name in RESERVED_ALGO_KWARGS:
-            raise ConfigError(
-                f"algo.kwargs.{name}",
-                f"expected it in {RESERVED_ALGO_KWARGS[name]} (the trainer sets it), found it here",
-            )
+            expected = f"expected it in {RESERVED_ALGO_KWARGS[name]} (the trainer sets it)"
+            raise ConfigError(f"algo.kwargs.{name}", f"{expected}, found it here")
     _check_kwargs("algo.kwargs", algo_cls, config.algo.kwargs, skip=())
     if config.algo.policy is None:  # RBFPolicy if the algorithm has it
         config.algo.policy = "RBFPolicy" if "RBFPolicy" in algo_cls.policy_aliases else "MlpPolicy"
@@ -467,9 +450,8 @@ def check_config(config: Config) -> Config:
     for stage, verb in (("unification", "merge"), ("growth", "grow")):
         key, enabled = f"callbacks.{stage}.enabled", getattr(config.callbacks, stage).enabled
         if enabled and not issubclass(algo_cls, EQ):
-            raise ConfigError(
-                key, f"expected false for algo {config.algo.name!r} ({stage} needs EQ), found true"
-            )
+            expected = f"expected false for algo {config.algo.name!r} ({stage} needs EQ)"
+            raise ConfigError(key, f"{expected}, found true")
         if enabled and config.algo.policy_kwargs.get("basis") == "rectangular":
             basis = "algo.policy_kwargs.basis 'rectangular'"
             raise ConfigError(key, f"expected false with {basis} (only Gaussians {verb}), found true")

@@ -192,13 +192,9 @@ def evaluate(
             model, env, n_eval_episodes=n_episodes, deterministic=rule == "greedy",
             return_episode_rewards=True, callback=on_step,
         )  # fmt: skip
-    return EvaluationResult(
-        rule=rule,
-        episode_lengths=np.asarray(lengths, dtype=np.int64),
-        episode_rewards=np.asarray(rewards, dtype=np.float64),
-        successes=np.asarray([bool(f) for f in flags]) if any(f is not None for f in flags) else None,
-        time_limit=time_limit_of(env),
-    )
+    successes = np.asarray([bool(f) for f in flags]) if any(f is not None for f in flags) else None
+    lengths, rewards = np.asarray(lengths, dtype=np.int64), np.asarray(rewards, dtype=np.float64)
+    return EvaluationResult(rule, lengths, rewards, successes, time_limit_of(env))
 
 
 def evaluate_rules(

@@ -7,14 +7,10 @@
     python -m eqsb3.report runs/compare_ball --out results --rule stochastic
     python -m eqsb3.report --paper runs/paper_ball runs/paper_goalie --out results/paper
 
-Everything is read from what the trainer records in each run folder. A sweep folder or log dir
-gets ``learning_curves.png`` (a panel per action rule, a curve per group, plus SB3's
-``rollout/ep_len_mean``), ``final_metrics.md`` and ``.csv``. ``--paper`` writes the
-reproduction's curves, basis counts, allocations, robustness and the scripted reference (by the
-same protocol) as PNGs, CSVs, ``tables.md`` (tables only; the prose is the hand-written
-``README.md`` beside it) and ``manifest.json``. Intervals are Student-t 95% over seeds
-(:func:`mean_ci`): the quantile from a table (df 1-30), then the Cornish-Fisher expansion
-(within 1e-4), not SciPy (40 MB).
+Everything is read from what the trainer records in each run folder. What a sweep folder gets:
+README, "A comparison sweep on a laptop"; what ``--paper`` writes: ``results/paper/README.md``.
+Intervals are Student-t 95% over seeds (:func:`mean_ci`): the quantile from a table (df 1-30),
+then the Cornish-Fisher expansion (within 1e-4), not SciPy (40 MB).
 """
 
 from __future__ import annotations
@@ -246,11 +242,9 @@ def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, 
         "algo",
         "runs",
         "trials",
-        "steps to goal, greedy",
-        "success",
-        "steps to goal, stochastic",
+        *(h for r in RULES for h in (f"steps to goal, {r}", "success")),
     ]
-    lines = md_table([*header, "success", "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
+    lines = md_table([*header, "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
     lines.append(
         "Mean steps to the goal at each run's final evaluation (a failed episode counts as the time "
         "limit), mean over the runs; ± is the 95% confidence interval of that mean (Student's t)."
@@ -428,6 +422,7 @@ PAPER_TASKS: dict[str, PaperTask] = {
 PAPER_GOALIE_PATTERN = ("left fast", "left slow", "right slow", "right fast")
 #: Display names and colours of the paper sweeps' entry labels.
 LABELS = {"qlearning": "Q-learning", "eq_paper": "EQ (paper)", "eq": "EQ (shipped config)", "dqn": "DQN"}
+RUN_KEYS = ("seed", "status", "trials", "wall_time_s")
 COLORS = {"qlearning": "tab:orange", "eq_paper": "tab:blue", "eq": "tab:green", "dqn": "tab:purple"}
 
 
@@ -597,8 +592,9 @@ class PaperTables:
                     "n_seeds": len(values),
                     **stats_row("n_basis", values),
                 }
-                row |= {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
-                self.basis.append(row)
+                self.basis.append(
+                    row | {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
+                )
             for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
                 greedy, mu = policy.q_values(policy.mu_np).argmax(axis=1), policy.mu_np
                 for rank, m in enumerate(np.lexsort(mu.T[::-1])):
@@ -774,8 +770,8 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         "# Reproduction of the paper: tables",
         "",
         f"{head}; `README.md` beside it says what is measured.",
+        "",
     ]
-    lines.append("")
     written, robust, runs, scripted_rows, sweeps = [], [], [], [], []
     for folder in folders:
         tables = PaperTables.read(folder)
@@ -789,16 +785,13 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         scripted_rows += [{"task": task.name, "condition": c, **m} for c, m in tables.scripted.items()]
         for g in tables.groups:
             for run, basis in zip(g.runs, g.basis, strict=True):
-                row = {
-                    "task": task.name,
-                    "group": g.key,
-                    **{k: run.status.get(k) for k in ("seed", "status", "trials")},
-                }
-                row |= {
-                    "final_n_basis": basis[max(basis)] if basis else None,
-                    "wall_time_s": run.status.get("wall_time_s"),
-                }
-                runs.append(row | {"run_dir": os.path.relpath(run.run_dir, out)})
+                row = {"task": task.name, "group": g.key, **{k: run.status.get(k) for k in RUN_KEYS[:3]}}
+                row |= {"final_n_basis": basis[max(basis)] if basis else None}
+                runs.append(
+                    row
+                    | {k: run.status.get(k) for k in RUN_KEYS[3:]}
+                    | {"run_dir": os.path.relpath(run.run_dir, out)}
+                )
         seeds = sorted({run.status.get("seed") for g in tables.groups for run in g.runs})
         sweeps.append({"folder": str(folder), "task": task.name, "seeds": seeds, "failed": failures})
     for name, rows in (("robustness", robust), ("scripted", scripted_rows), ("runs", runs)):

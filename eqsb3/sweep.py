@@ -6,15 +6,10 @@
     python -m eqsb3.sweep --config compare_ball --backend ray --address auto   # join an existing cluster
     python -m eqsb3.sweep --config compare_ball --seed 0 1 --set budget.n_episodes=20 --dry-run
 
-The keys of a sweep config are listed in ``configs/README.md``. A *cell* is one base config
-with one combination of env and grid values, run for one seed: an ordinary
-:func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/``, the group being the label and the
-values that vary (``ball_eq,threshold=0.1``). The sweep folder gets ``sweep.yaml``,
-``sweep_summary.csv`` / ``.json`` and the report of :mod:`eqsb3.report`. Re-running resumes
-(cells with a completed run of exactly their resolved config are skipped); a failed or killed
-cell fails alone; Ctrl-C saves the running cells' models (exit 130); one sweep at a time holds
-a folder. Config errors: one line naming the key, exit 2, before anything runs; exit 1 when
-some cell failed.
+A *cell* is one base config with one combination of env and grid values, run for one seed:
+an ordinary :func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/``. The keys:
+``configs/README.md``; the folder, resume, failures (exit 1), Ctrl-C (130): README, "A comparison
+sweep on a laptop"; one sweep at a time holds a folder (a lock).
 """
 
 from __future__ import annotations
@@ -44,24 +39,11 @@ from typing import Any, Literal
 
 import yaml
 
+from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import read_json
-from eqsb3.schema import (
-    ConfigError,
-    apply_overrides,
-    build,
-    check_folder_name,
-    check_positive,
-    check_seeds,
-    describe_value,
-    dump_yaml,
-    format_override,
-    one_line,
-    parse_override,
-    read_yaml,
-    suggest,
-)
+from eqsb3.schema import ConfigError
 
 PROG = "eqsb3.sweep"
 EXIT_CONFIG_ERROR, EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 2, 1, 130
@@ -150,7 +132,7 @@ def mapping_overrides(mapping: dict[str, Any], where: str) -> list[str]:
     for key in mapping:
         if not key or any(not p for p in key.split(".")):
             raise ConfigError(f"{where}.{key}", "expected a dotted key such as budget.n_episodes")
-    return [format_override(key, value) for key, value in mapping.items()]
+    return [schema.format_override(key, value) for key, value in mapping.items()]
 
 
 def check_grid(grid: dict[str, Any], where: str) -> None:
@@ -158,9 +140,9 @@ def check_grid(grid: dict[str, Any], where: str) -> None:
     mapping_overrides(dict.fromkeys(grid), where)
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
-            found = describe_value(values)
+            found = schema.describe_value(values)
             raise ConfigError(f"{where}.{key}", f"expected a non-empty list of values, found {found}")
-        if len({format_override(key, v) for v in values}) != len(values):
+        if len({schema.format_override(key, v) for v in values}) != len(values):
             raise ConfigError(f"{where}.{key}", f"expected distinct values, found {values!r}")
 
 
@@ -173,7 +155,7 @@ def check_label(key: str, label: str | None) -> None:
 def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     """Check the structure of a sweep config (the cells: :func:`plan_sweep`); :class:`ConfigError` if bad."""
     if not isinstance(data, dict):
-        raise ConfigError("config", f"expected a mapping, found {describe_value(data)}")
+        raise ConfigError("config", f"expected a mapping, found {schema.describe_value(data)}")
     training = [k for k in TRAINING_KEYS if k in data]
     if training and "configs" not in data:
         raise ConfigError(
@@ -185,9 +167,9 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     for key, short in (("configs", "config"), ("envs", "id")):
         if isinstance(data.get(key), list):
             data[key] = [{short: c} if isinstance(c, str) else c for c in data[key]]
-    spec = build(SweepConfig, data)
+    spec = schema.build(SweepConfig, data)
     spec.name = spec.name if spec.name is not None else name or "sweep"
-    check_folder_name("name", spec.name)
+    schema.check_folder_name("name", spec.name)
     if not spec.configs:
         message = "expected a non-empty list of training configs (names or paths), found none"
         raise ConfigError("configs", message)
@@ -197,7 +179,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
         check_label(f"configs[{i}].label", entry.label)
         mapping_overrides(entry.set, f"configs[{i}].set")
         check_grid(entry.grid, f"configs[{i}].grid")
-    check_seeds("seeds", spec.seeds)
+    schema.check_seeds("seeds", spec.seeds)
     if spec.envs is not None and not spec.envs:
         raise ConfigError("envs", "expected a non-empty list or null, found []")
     for i, env in enumerate(spec.envs or []):
@@ -208,7 +190,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     mapping_overrides(spec.set, "set")
     check_grid(spec.grid, "grid")
     for text in spec.overrides:
-        parse_override(text)
+        schema.parse_override(text)
     return spec
 
 
@@ -244,19 +226,23 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
     pieces: list[tuple[Any, ...]] = []
     for i, entry in enumerate(spec.configs):
         path = resolve_config(entry.config, f"configs[{i}].config", source.parent if source else None)
-        data = read_yaml(path, key=f"configs[{i}].config")
+        data = schema.read_yaml(path, key=f"configs[{i}].config")
         try:
             own_name = from_dict(copy.deepcopy(data), name=path.stem).name
         except ConfigError as exc:
             raise ConfigError(exc.key, f"{exc.message} [in {entry.config}]") from None
         entry_set, grid = mapping_overrides(entry.set, f"configs[{i}].set"), {**spec.grid, **entry.grid}
         for env in envs:
-            env_set = [format_override("env.id", env.id)] if env is not None and env.id is not None else []
-            env_set += [format_override(f"env.kwargs.{k}", v) for k, v in (env.kwargs if env else {}).items()]
+            env_set = (
+                [schema.format_override("env.id", env.id)] if env is not None and env.id is not None else []
+            )
+            env_set += [
+                schema.format_override(f"env.kwargs.{k}", v) for k, v in (env.kwargs if env else {}).items()
+            ]
             env_part = env_label(env) if len(envs) > 1 and env is not None else None
             for values in itertools.product(*grid.values()):
                 pairs = zip(grid, values, strict=True)
-                grid_set = [(k, format_override(k, v), short_text(v)) for k, v in pairs]
+                grid_set = [(k, schema.format_override(k, v), short_text(v)) for k, v in pairs]
                 label = entry.label or own_name or path.stem
                 pieces.append((i, entry, data, label, entry_set, env_set, env_part, grid_set))
     # A grid key is part of the group names where it takes more than one value (by its last
@@ -294,7 +280,7 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
         for seed in spec.seeds:
             key = f"{name}/seed{seed}"
             try:
-                cell_data = apply_overrides(data, overrides) | {"name": name, "seeds": [seed]}
+                cell_data = schema.apply_overrides(data, overrides) | {"name": name, "seeds": [seed]}
                 config = from_dict(cell_data, name=name)
                 if config.resume is not None:
                     config.resume = str(Path(config.resume).resolve())
@@ -332,7 +318,7 @@ def load_sweep(
     """
     path = find_config(path_or_name).resolve()
     replaced = {"seeds": None if seeds is None else list(seeds), "name": name}
-    data = read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
+    data = schema.read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
     return sweep_from_dict(data, path.stem, overrides, source=path)
 
 
@@ -371,7 +357,7 @@ def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, 
     except Exception as exc:
         new = [d for d in run_dirs_of(log_path, group, seed) if d not in before]
         record = record_from_run(new[-1]) if new else {"run_dir": None}
-        record |= {"status": "failed", "host": host, "error": one_line(exc)}
+        record |= {"status": "failed", "host": host, "error": schema.one_line(exc)}
         return record | {"traceback": traceback.format_exc()}
     record = record_from_run(result.run_dir) | {"status": result.status, "host": host}
     return record | ({"error": "interrupted"} if result.status == "interrupted" else {})
@@ -407,7 +393,7 @@ def call_job(fn: Callable[..., Any], args: tuple[Any, ...]) -> Outcome:
     except KeyboardInterrupt:
         return Outcome("interrupted", error="interrupted")
     except Exception as exc:
-        return Outcome("failed", error=one_line(exc), traceback=traceback.format_exc())
+        return Outcome("failed", error=schema.one_line(exc), traceback=traceback.format_exc())
     finally:
         if previous is not None:
             with contextlib.suppress(ValueError):
@@ -489,7 +475,7 @@ def run_local(
         except concurrent.futures.process.BrokenProcessPool:
             return Outcome("failed", error="the worker process died (killed, or out of memory?)")
         except Exception as exc:  # e.g. an argument that does not pickle
-            return Outcome("failed", error=one_line(exc), traceback=traceback.format_exc())
+            return Outcome("failed", error=schema.one_line(exc), traceback=traceback.format_exc())
 
     def interrupt(_: list[Any]) -> None:
         for child in multiprocessing.active_children():  # they sit in their own process groups
@@ -511,9 +497,9 @@ def check_backend(
 ) -> None:
     """Check ``--backend``, ``--address``, ``--max-concurrent`` of a many-runs tool (:class:`ConfigError`)."""
     if backend not in choices:
-        found = f"{suggest(backend, choices)}, found {backend!r}"
+        found = f"{schema.suggest(backend, choices)}, found {backend!r}"
         raise ConfigError("--backend", f"expected {' or '.join(choices)}{found}")
-    check_positive("--max-concurrent", max_concurrent)
+    schema.check_positive("--max-concurrent", max_concurrent)
     if address is not None and backend != "ray":
         raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
     if backend == "ray":
@@ -559,10 +545,8 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
         "configure_logging": True,
         "logging_level": "warning",
     }
-    if address is None:
-        ray.init(address="local", num_cpus=num_cpus or default_workers(), **kwargs)
-    else:
-        ray.init(address=address, **kwargs)
+    local = {"address": "local", "num_cpus": num_cpus or default_workers()}
+    ray.init(**(local if address is None else {"address": address}), **kwargs)
     try:
         yield ray
     finally:
@@ -586,22 +570,15 @@ def run_ray(
             except ray.exceptions.TaskCancelledError:
                 return Outcome("interrupted", error="interrupted")
             except ray.exceptions.RayError as exc:
-                return Outcome("failed", error=f"the Ray task failed: {one_line(exc)}")
+                return Outcome("failed", error=f"the Ray task failed: {schema.one_line(exc)}")
 
         def interrupt(refs: list[Any]) -> None:
             for ref in refs:
                 with contextlib.suppress(Exception):
                     ray.cancel(ref)
 
-        return drive(
-            jobs,
-            on_done,
-            limit,
-            lambda job: task.remote(job.fn, job.args),
-            lambda refs: ray.wait(refs, num_returns=1)[0],
-            settle,
-            interrupt,
-        )
+        submit, wait = (lambda job: task.remote(job.fn, job.args)), (lambda refs: ray.wait(refs)[0])
+        return drive(jobs, on_done, limit, submit, wait, settle, interrupt)
 
 
 def run_jobs(
@@ -626,7 +603,7 @@ def find_completed(sweep_dir: Path, cell: Cell) -> Path | None:
         if not status or status.get("status") != "completed" or status.get("seed") != cell.seed:
             continue
         try:
-            if to_dict(from_dict(read_yaml(run_dir / "config.yaml"))) == cell.config:
+            if to_dict(from_dict(schema.read_yaml(run_dir / "config.yaml"))) == cell.config:
                 return run_dir
         except ConfigError:
             continue
@@ -718,7 +695,7 @@ def locked_sweep(
     """The body of :func:`run_sweep`, in a locked sweep folder."""
     again = f"python -m {PROG} --config {sweep_dir / 'sweep.yaml'} --log-dir {sweep_dir.parent}"
     header = f"The sweep as run; repeat (or resume) it with\n{again}"
-    write_text_atomic(sweep_dir / "sweep.yaml", dump_yaml(spec_data(plan), header))
+    write_text_atomic(sweep_dir / "sweep.yaml", schema.dump_yaml(spec_data(plan), header))
 
     def say(text: str) -> None:
         if not quiet:
@@ -786,7 +763,7 @@ def locked_sweep(
             outputs = report_sweep(sweep_dir)
             say(f"plots: {outputs.png}, table: {outputs.markdown}")
         except Exception as exc:  # a plot must never fail a sweep whose runs are done
-            print(f"{PROG}: warning: could not plot the sweep: {one_line(exc)}", file=sys.stderr)
+            print(f"{PROG}: warning: could not plot the sweep: {schema.one_line(exc)}", file=sys.stderr)
     return SweepResult(sweep_dir, relative_rows(records, sweep_dir), interrupted)
 
 
@@ -836,17 +813,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def raise_interrupt(signum: int, frame: Any) -> None:
-    """A signal handler: stop like Ctrl-C."""
-    raise KeyboardInterrupt
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.sweep``."""
     args = build_parser().parse_args(argv)
     previous: Any = None
     with contextlib.suppress(ValueError):  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C
-        previous = signal.signal(signal.SIGTERM, raise_interrupt)
+        previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         check_backend(args.backend, args.address, args.max_concurrent)
         plan = load_sweep(args.config, overrides=args.set, seeds=args.seed, name=args.name)

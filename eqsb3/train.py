@@ -7,18 +7,8 @@
     python -m eqsb3.train --config ball_eq --seed 0 1 2 --set budget.n_episodes=50 --log-dir runs
     python -m eqsb3.train --resume runs/ball_eq/eq_seed0_20250101-120000/checkpoints/model_5000_steps.zip
 
-Each seed runs in ``<log-dir>/<config name>/<algo>_seed<N>_<timestamp>/``: ``config.yaml``
-(the resolved config; re-run it with ``--config``), ``status.json`` (running / completed /
-interrupted / failed), TensorBoard events, ``progress.csv``, ``evaluations.csv``,
-``model.zip``, for EQ with unification ``unification.npz``, and ``checkpoints/``.
-
-``--resume`` continues from a checkpoint (or a run folder: its newest complete checkpoint,
-else its model.zip) in a new run folder, with that run's config.yaml unless ``--config`` is
-given; steps, trials, the TensorBoard x axis and the budget go on from the checkpoint, whose
-env and action draws are seeded from ``(seed, steps done)``. Config errors and unreadable
-model files are one line on stderr, ``eqsb3.train: error: <key>: ...``, exit status 2.
-Ctrl-C stops at the end of the current step (twice: at once), saves model.zip, marks the
-run ``interrupted`` and exits with 130.
+Each seed runs in ``<log-dir>/<config name>/<algo>_seed<N>_<timestamp>/``; what it holds,
+``--resume``, Ctrl-C (exit 130) and config errors (one line, exit 2): README, "Train".
 """
 
 from __future__ import annotations
@@ -76,6 +66,7 @@ from eqsb3.serialization import LOAD_ERRORS
 PROG = "eqsb3.train"
 EXIT_CONFIG_ERROR = 2
 EXIT_INTERRUPTED = 130
+FINAL_KEYS = ("trials", "timesteps", "n_episodes", "mean_steps_to_goal", "mean_reward")  # of status.json
 
 
 @dataclasses.dataclass
@@ -118,10 +109,8 @@ def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
         if ci or not (hasattr(stream, "isatty") and stream.isatty()):
             return False
     if not progress_bar_available():
-        notice = (
-            "no progress bar: it needs tqdm and rich (pip install tqdm rich); set logging.progress_bar=false"
-        )
-        print(f"{PROG}: notice: {notice} to silence this", file=sys.stderr)
+        notice = "no progress bar: it needs tqdm and rich (pip install tqdm rich)"
+        print(f"{PROG}: notice: {notice}; set logging.progress_bar=false to silence this", file=sys.stderr)
         return False
     return True
 
@@ -206,10 +195,8 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
     algo_cls = resolve_algorithm(config.algo.name)
     if config.resume is None:
         kwargs = {"seed": seed, "verbose": config.logging.verbose, "device": config.algo.device}
-        kwargs |= {
-            "policy_kwargs": copy.deepcopy(config.algo.policy_kwargs) or None,
-            **copy.deepcopy(config.algo.kwargs),
-        }
+        kwargs |= {"policy_kwargs": copy.deepcopy(config.algo.policy_kwargs) or None}
+        kwargs |= copy.deepcopy(config.algo.kwargs)
         return construct("algo", algo_cls.__name__, algo_cls, config.algo.policy, env, **kwargs), 0
     checkpoint = resolve_resume(config.resume)
     trials = _trials_at(checkpoint)
@@ -238,6 +225,7 @@ def build_callbacks(
     named: dict[str, Any] = {}
     callbacks: list[BaseCallback] = []
     verbose = config.logging.verbose
+    start_of = {"initial_trials": initial_trials, "verbose": verbose}
     uni, grow = config.callbacks.unification, config.callbacks.growth
     if uni.enabled or grow.enabled:
         from eqsb3.growth import Growth
@@ -268,38 +256,25 @@ def build_callbacks(
     ev = config.callbacks.evaluation
     if ev.enabled:
         eval_env = make_eval_env(config.env.id, config.env.kwargs, n_envs=ev.n_envs, seed=ev.seed)
-        evaluation = named["evaluation"] = TrialEvalCallback(
-            eval_env,
-            at_trials=ev.at_trials,
-            every_steps=ev.every_steps,
-            n_eval_episodes=ev.n_episodes,
-            rules=ev.rules,  # type: ignore[arg-type]
-            seed=ev.seed,
-            csv_path=run_dir / "evaluations.csv",
-            final=ev.final,
-            initial_trials=initial_trials,
-            verbose=verbose,
+        common = {"rules": ev.rules, "seed": ev.seed}
+        when = {"at_trials": ev.at_trials, "every_steps": ev.every_steps, "final": ev.final}
+        csv = run_dir / "evaluations.csv"
+        evaluation = TrialEvalCallback(
+            eval_env, n_eval_episodes=ev.n_episodes, csv_path=csv, **when, **common, **start_of
         )
         callbacks.append(evaluation)
+        named["evaluation"] = evaluation
         if ev.conditions:
             robust = {"env_id": config.env.id, "env_kwargs": config.env.kwargs, "conditions": ev.conditions}
-            robust |= {"n_episodes": ev.n_episodes, "rules": ev.rules, "seed": ev.seed, "n_envs": ev.n_envs}
+            robust |= {"n_episodes": ev.n_episodes, "n_envs": ev.n_envs, **common}
             callbacks.append(RobustnessCallback(run_dir / "robustness.csv", counter, **robust))
     if config.budget.n_episodes is not None:
         callbacks.append(StopTrainingOnMaxTrials(config.budget.n_episodes, initial_trials, verbose=verbose))
     ck = config.callbacks.checkpoint
     if ck.enabled:
-        callbacks.append(
-            RunCheckpointCallback(
-                ck.save_freq,
-                str(run_dir / "checkpoints"),
-                n_envs=config.env.n_envs,
-                unification=named.get("unification"),
-                initial_trials=initial_trials,
-                save_replay_buffer=ck.save_replay_buffer,
-                verbose=verbose,
-            )
-        )
+        kwargs = {"n_envs": config.env.n_envs, "unification": named.get("unification"), **start_of}
+        path, buffer = str(run_dir / "checkpoints"), ck.save_replay_buffer
+        callbacks.append(RunCheckpointCallback(ck.save_freq, path, save_replay_buffer=buffer, **kwargs))
     if want_progress_bar(config.logging.progress_bar):
         if config.budget.n_episodes is not None and config.budget.n_timesteps is None:
             callbacks.append(TrialProgressBarCallback(config.budget.n_episodes, initial_trials))
@@ -376,10 +351,9 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
     finally:
         with handling_sigint(signal.SIG_IGN):  # a second Ctrl-C must not break the save
             try:
+                trials = named["counter"].n_trials
                 if status == "failed":
-                    _write_status(
-                        run_dir, status, run_config, seed, model, named["counter"].n_trials, started
-                    )
+                    _write_status(run_dir, status, run_config, seed, model, trials, started)
                 else:
                     result = _finish(run_dir, status, run_config, seed, model, named, started)
             finally:
@@ -415,45 +389,23 @@ def _finish(
     started: float,
 ) -> RunResult:  # fmt: skip
     """Save the final model and state, write status.json and print the summary."""
-    evaluation = named.get("evaluation")
-    n_basis = getattr(model.policy, "n_basis", None)
-    result = RunResult(
-        run_dir=run_dir,
-        status=status,
-        timesteps=int(model.num_timesteps),
-        trials=named["counter"].n_trials,
-        evaluations=dict(evaluation.last_results) if evaluation is not None else {},
-        evaluated_after=evaluation.history[-1]["trials"]
-        if evaluation is not None and evaluation.history
-        else None,
-        n_basis=int(n_basis) if n_basis is not None else None,
-        wall_time=0.0,
-    )
+    evaluation, n_basis = named.get("evaluation"), getattr(model.policy, "n_basis", None)
+    history = evaluation.history if evaluation is not None else []
+    results = dict(evaluation.last_results) if evaluation is not None else {}
+    after, trials = history[-1]["trials"] if history else None, named["counter"].n_trials
+    n_basis = int(n_basis) if n_basis is not None else None
+    result = RunResult(run_dir, status, int(model.num_timesteps), trials, results, after, n_basis, 0.0)
     _save_atomic(model.save, run_dir / "model.zip")
     if "unification" in named:
         _save_atomic(named["unification"].save, run_dir / "unification.npz")
-    final = {
-        rule: {
-            "trials": result.evaluated_after,
-            "timesteps": evaluation.last_eval_timesteps,
-            "n_episodes": r.n_episodes,
-            "mean_steps_to_goal": r.mean_steps_to_goal,
-            "success_rate": None if math.isnan(r.success_rate) else r.success_rate,
-            "mean_reward": r.mean_reward,
+    final = {}
+    for rule, r in result.evaluations.items():
+        row = r.row(result.evaluated_after, evaluation.last_eval_timesteps)  # type: ignore[union-attr]
+        final[rule] = {k: row[k] for k in FINAL_KEYS} | {
+            "success_rate": None if math.isnan(r.success_rate) else r.success_rate
         }
-        for rule, r in result.evaluations.items()
-    }
-    _write_status(
-        run_dir,
-        status,
-        config,
-        seed,
-        model,
-        result.trials,
-        started,
-        final_evaluation=final,
-        n_basis=result.n_basis,
-    )
+    extra = {"final_evaluation": final, "n_basis": result.n_basis}
+    _write_status(run_dir, status, config, seed, model, result.trials, started, **extra)
     result.wall_time = time.time() - started
     print(summary(result, config), flush=True)
     return result
@@ -467,17 +419,14 @@ def summary(result: RunResult, config: Config) -> str:
     ]
     if result.evaluations:
         stochastic = "Boltzmann (eq. 27)" if result.n_basis is not None else "stochastic"
-        parts = []
+        parts, n = [], next(iter(result.evaluations.values())).n_episodes
         for rule, r in result.evaluations.items():
             success = "" if math.isnan(r.success_rate) else f", success {100 * r.success_rate:.0f}%"
             parts.append(
                 f"{stochastic if rule == 'stochastic' else rule} {r.mean_steps_to_goal:.1f}{success}"
             )
-        n = next(iter(result.evaluations.values())).n_episodes
-        lines.append(
-            f"  mean steps to the goal after {result.evaluated_after} trials, over {n} placements: "
-            + "; ".join(parts)
-        )
+        where = f"after {result.evaluated_after} trials, over {n} placements"
+        lines.append(f"  mean steps to the goal {where}: " + "; ".join(parts))
     if result.n_basis is not None:
         lines.append(f"  basis functions: {result.n_basis}")
     return "\n".join(lines)
@@ -505,11 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=f"Shipped configs: {', '.join(shipped)} (ball_eq is the default).",
     )
     add = parser.add_argument
-    add(
-        "--config",
-        metavar="FILE|NAME",
-        help="a YAML config file or a shipped config's name (default: ball_eq)",
-    )
+    help_config = "a YAML config file or a shipped config's name (default: ball_eq)"
+    add("--config", metavar="FILE|NAME", help=help_config)
     add("--seed", type=int, nargs="+", metavar="N", help="seeds to run (replaces seeds)")
     help_set = "override a config key (dotted for nested keys; the value is parsed as YAML); repeatable"
     add("--set", action="append", default=[], metavar="KEY=VALUE", help=help_set)

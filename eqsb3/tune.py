@@ -7,16 +7,9 @@
     python -m eqsb3.tune --config tune_eq_ball --backend local --n-trials 20 # local worker processes
     python -m eqsb3.train --config runs/tune_eq_ball/best.yaml               # the best config, as is
 
-The keys of a tune config are listed in ``configs/README.md``. The objective of a trial is the
-paper's metric, mean steps to the goal after ``objective.after_trials`` trials by
-``objective.rule`` (from each run's ``evaluations.csv``), averaged over the seeds; lower is
-better. The trials' runs are ordinary trainer runs in ``<log-dir>/<name>/trial_<n>/``; the tune
-folder also gets ``tune_trials.csv`` / ``tune_summary.json``, ``best.yaml`` (the best trial's
-full training config) and the report of :mod:`eqsb3.report`. Optuna's TPE proposes trials by
-ask-and-tell (``constant_liar`` for trials side by side) and they run on a backend of
-:mod:`eqsb3.sweep` (``ray``, the default, or ``local``); with the same sampler seed both propose
-the same trials. Exit status: 0 a best config was written, 1 every trial failed, 2 config
-error, 130 Ctrl-C.
+The keys: ``configs/README.md``; the objective, the folder and the backends: README, "Tuning
+EQ's unification constants". Exit status: 0 a best config was written, 1 every trial failed, 2
+config error, 130 Ctrl-C.
 """
 
 from __future__ import annotations
@@ -30,22 +23,12 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, Literal
 
+from eqsb3 import schema
 from eqsb3.config import Config, check_config, dump_config, find_config, from_dict
 from eqsb3.evaluation import read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import report_sweep
-from eqsb3.schema import (
-    ConfigError,
-    apply_overrides,
-    build,
-    check_folder_name,
-    check_positive,
-    check_seeds,
-    describe_value,
-    format_override,
-    parse_override,
-    read_yaml,
-)
+from eqsb3.schema import ConfigError
 from eqsb3.sweep import (
     RAY_INSTALL_HINT,
     Job,
@@ -145,8 +128,10 @@ def trial_config(
 
     :raises ConfigError: when the config is not valid
     """
-    texts = [*trial_data["overrides"], *(format_override(k, v) for k, v in params.items())]
-    data = apply_overrides(trial_data["base"], [*texts, *(["logging.progress_bar=false"] if for_run else [])])
+    texts = [*trial_data["overrides"], *(schema.format_override(k, v) for k, v in params.items())]
+    data = schema.apply_overrides(
+        trial_data["base"], [*texts, *(["logging.progress_bar=false"] if for_run else [])]
+    )
     data.update(name=name, seeds=[seed] if seed is not None else list(trial_data["seeds"]))
     return check_config(from_dict(data, name=name))
 
@@ -213,25 +198,27 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     :raises ConfigError: on the first problem (one line naming the key)
     """
     if not isinstance(data, dict):
-        raise ConfigError("config", f"expected a mapping, found {describe_value(data)}")
-    spec = build(TuneConfig, data)
+        raise ConfigError("config", f"expected a mapping, found {schema.describe_value(data)}")
+    spec = schema.build(TuneConfig, data)
     spec.name = spec.name if spec.name is not None else name or "tune"
-    check_folder_name("name", spec.name)
-    check_seeds("seeds", spec.seeds)
-    check_positive("n_trials", spec.n_trials, allow_none=False)
-    if spec.sampler.n_startup_trials < 0:
-        message = f"expected 0 or more, found {spec.sampler.n_startup_trials}"
-        raise ConfigError("sampler.n_startup_trials", message)
+    schema.check_folder_name("name", spec.name)
+    schema.check_seeds("seeds", spec.seeds)
+    schema.check_positive("n_trials", spec.n_trials, allow_none=False)
+    if (startup := spec.sampler.n_startup_trials) < 0:
+        raise ConfigError("sampler.n_startup_trials", f"expected 0 or more, found {startup}")
     if not spec.space:
         raise ConfigError("space", "expected at least one key to tune, found none")
-    space = {key: build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}
+    space = {key: schema.build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}
     path = resolve_config(spec.config, "config", source.parent if source is not None else None)
     for text in spec.overrides:
-        parse_override(text)
-    trial_data: dict[str, Any] = {
-        "base": read_yaml(path, key="config"),
-        "overrides": [*(format_override(k, v) for k, v in spec.set.items()), *spec.overrides],
+        schema.parse_override(text)
+    overrides = [*(schema.format_override(k, v) for k, v in spec.set.items()), *spec.overrides]
+    trial_data = {
+        "base": schema.read_yaml(path, key="config"),
+        "overrides": overrides,
         "seeds": list(spec.seeds),
+    }
+    trial_data |= {
         "rule": spec.objective.rule,
         "after_trials": spec.objective.after_trials,
         "config_path": str(path),
@@ -284,7 +271,7 @@ def load_tune(
     :raises ConfigError: on any problem
     """
     path = find_config(path_or_name).resolve()
-    data = read_yaml(path)
+    data = schema.read_yaml(path)
     if overrides:
         existing = data.get("overrides")
         data["overrides"] = [*(existing if isinstance(existing, list) else []), *overrides]
@@ -295,10 +282,7 @@ def load_tune(
 
 # ----------------------------------------------------------------------------- search
 def import_optuna() -> Any:
-    """Import Optuna, or fail with the install hint.
-
-    :raises ConfigError: (key ``--backend``) when it is missing
-    """
+    """Import Optuna, or raise :class:`ConfigError` (key ``--backend``) with the install hint."""
     try:
         import optuna
     except ImportError:
@@ -350,11 +334,11 @@ def search(
             row.update(status=outcome.status, objective=None, error=outcome.error, per_seed=[], run_dirs=[])
             study.tell(asked[job.key], state=optuna.trial.TrialState.FAIL)
         done = f"[{sum(r['status'] != 'pending' for r in rows.values())}/{n_total}] {job.key}"
-        shown = {
-            k: f"{k.rsplit('.', 1)[-1]}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+        shown = (
+            f"{k.rsplit('.', 1)[-1]}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
             for k, v in row["params"].items()
-        }
-        params = ", ".join(shown.values())
+        )
+        params = ", ".join(shown)
         if row["objective"] is not None:
             say(f"{done}: {row['objective']:.2f} ({params})")
         elif outcome.status == "failed":
@@ -403,10 +387,8 @@ def run_tune(
     import_optuna()
     tune_dir = (Path(log_dir) / plan.name).resolve()
     if (tune_dir / "tune_summary.json").exists():
-        message = (
-            f"expected a new tune folder, found a finished search in {tune_dir} (pass --name or --log-dir)"
-        )
-        raise ConfigError("name", message)
+        found = f"found a finished search in {tune_dir} (pass --name or --log-dir)"
+        raise ConfigError("name", f"expected a new tune folder, {found}")
     tune_dir.mkdir(parents=True, exist_ok=True)
 
     def say(text: str) -> None:
@@ -433,9 +415,7 @@ def run_tune(
     info["wall_time_s"] = round(time.time() - started, 3)
     info.update(best=best, best_config=str(best_path) if best_path is not None else None)
     seed_columns = [f"seed_{s}" for s in data["seeds"]]
-    table = [
-        {**r, **r["params"], **dict(zip(seed_columns, r.get("per_seed") or [], strict=False))} for r in rows
-    ]
+    table = [r | r["params"] | dict(zip(seed_columns, r.get("per_seed") or [], strict=False)) for r in rows]
     fields = ["trial", "status", "objective", *plan.space, *seed_columns, "error"]
     table_path = tune_dir / "tune_trials.csv"
     write_csv(table_path, table, fields)
@@ -467,7 +447,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_backend_options(parser, BACKENDS, "trials")
     args = parser.parse_args(argv)
     try:
-        check_positive("--n-trials", args.n_trials)
+        schema.check_positive("--n-trials", args.n_trials)
         check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)

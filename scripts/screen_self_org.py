@@ -26,6 +26,11 @@ PAPER = ["callbacks.unification.a=1", "callbacks.unification.gap_temperature=nul
 COUNTER = ["callbacks.unification.count_on=reward"]  # the paper's counter
 OFF, NO_GROWTH = ["callbacks.unification.enabled=false"], ["callbacks.growth.enabled=false"]
 A, GAP = "callbacks.unification.a=", "callbacks.unification.gap_temperature="
+TD_GROWTH = [
+    "callbacks.growth.coverage=1.0",
+    "callbacks.growth.error_factor=3",
+    "callbacks.growth.max_basis=16",
+]
 # (config, label, overrides of the shipped config)
 VARIANTS = [
     ("ball_eq", "no unification (16 fixed Gaussians)", [*OFF, *NO_GROWTH]),
@@ -37,11 +42,7 @@ VARIANTS = [
     ("ball_eq", "a = 50, gap temperature 0.3", [f"{GAP}0.3", *NO_GROWTH]),
     ("ball_eq", "a = 50, gap temperature 0.5 (shipped), no growth", NO_GROWTH),
     ("ball_eq", "a = 80, gap temperature 0.5", [f"{A}80", *NO_GROWTH]),
-    (
-        "ball_eq",
-        "shipped, growth also on TD error (coverage 1, 3 x RMS)",
-        ["callbacks.growth.coverage=1.0", "callbacks.growth.error_factor=3", "callbacks.growth.max_basis=16"],
-    ),
+    ("ball_eq", "shipped, growth also on TD error (coverage 1, 3 x RMS)", TD_GROWTH),
     ("ball_eq", "shipped", []),
     ("goalie_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
     ("goalie_eq", "paper similarity, per-episode counter", [*PAPER, *NO_GROWTH]),
@@ -62,12 +63,8 @@ def main() -> None:
     ]
     lines.append("| --- | --- | --- | --- | --- | --- |")
     for name, label, sets in VARIANTS:
-        goalie, values, n_basis, patterns = (
-            name.startswith("goalie"),
-            {"greedy": [], "stochastic": []},
-            [],
-            [],
-        )
+        goalie, n_basis, patterns = name.startswith("goalie"), [], []
+        values: dict[str, list[float]] = {"greedy": [], "stochastic": []}
         for seed in args.seeds:
             config = load_config(name, overrides=[*QUIET, *sets], seeds=[seed])
             config.callbacks.evaluation.at_trials = [config.budget.n_episodes]
