@@ -586,30 +586,21 @@ class PaperTables:
                     robust.setdefault((g.key, condition, rule), []).append(m | delta)
             for trials in range(max(max(b, default=0) for b in g.basis) + 1) if g.initial is not None else ():
                 values = [basis_at(b, trials, g.initial) for b in g.basis]
-                row = {
-                    "group": g.key,
-                    "trials": trials,
-                    "n_seeds": len(values),
-                    **stats_row("n_basis", values),
-                }
+                extra = {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
                 self.basis.append(
-                    row | {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
+                    stats_of([{"n_basis": v} for v in values], group=g.key, trials=trials) | extra
                 )
             for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
-                greedy, mu = policy.q_values(policy.mu_np).argmax(axis=1), policy.mu_np
+                mu, sd = policy.mu_np, np.sqrt(np.diagonal(policy.cov_np, axis1=1, axis2=2))
+                greedy, head = (
+                    policy.q_values(mu).argmax(axis=1),
+                    {"group": g.key, "seed": run.status.get("seed")},
+                )
                 for rank, m in enumerate(np.lexsort(mu.T[::-1])):
-                    row = {
-                        "group": g.key,
-                        "seed": run.status.get("seed"),
-                        "n_basis": policy.n_basis,
-                        "rank": rank,
-                    }
+                    row = head | {"n_basis": policy.n_basis, "rank": rank}
                     row["greedy_action"] = task.action_names[int(greedy[m])]
-                    for i, value in enumerate(mu[m]):
-                        row |= {
-                            f"center_{i}": float(value),
-                            f"sigma_{i}": float(np.sqrt(policy.cov_np[m][i, i])),
-                        }
+                    for i in range(mu.shape[1]):
+                        row |= {f"center_{i}": float(mu[m, i]), f"sigma_{i}": float(sd[m, i])}
                     self.allocation.append(row)
         ordered = sorted(curves.items(), key=lambda item: (keys.index(item[0][0]), *item[0][1:]))
         self.curves = [stats_of(v, group=g, rule=r, trials=t) for (g, r, t), v in ordered]
@@ -713,9 +704,9 @@ class PaperTables:
                 body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
                 lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *md_table(["trials", *names], body)]
         groups = [g for g in groups if g.initial is not None]
+        paper = task.paper_basis
         body = [
-            [str(t), fmt(task.paper_basis.get(t)), *cells(self.basis, "n_basis", 1, trials=t)]
-            for t in task.basis_points
+            [str(t), fmt(paper.get(t)), *cells(self.basis, "n_basis", 1, trials=t)] for t in task.basis_points
         ]
         lines += ["**Basis functions after N trials** (mean [95% CI] over seeds)", ""]
         lines += md_table(["trials", "paper", *(g.label for g in groups)], body)
@@ -725,13 +716,10 @@ class PaperTables:
             patterns = [tuple(r["greedy_action"] for r in rows if r["seed"] == s) for s in seeds]
             text = f"- {g.label}: final counts {sorted(len(p) for p in patterns)}"
             if task.name == "goalie":
-                found = patterns.count(PAPER_GOALIE_PATTERN)
-                text += (
-                    f"; the paper's four ({', '.join(PAPER_GOALIE_PATTERN)}) in {found} of {len(seeds)} seeds"
-                )
-            common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[
-                :3
-            ]  # ties: first seen first
+                four, found = ", ".join(PAPER_GOALIE_PATTERN), patterns.count(PAPER_GOALIE_PATTERN)
+                text += f"; the paper's four ({four}) in {found} of {len(seeds)} seeds"
+            # the three most common, ties: first seen first
+            common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[:3]
             common_text = "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
             lines.append(f"{text}; greedy actions by centre: {common_text}")
         groups, (metric, label, scale) = self.groups, task.metrics[0]
@@ -740,9 +728,8 @@ class PaperTables:
             body = []
             for c in conditions:
                 row = [fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale)]
-                for g, text in zip(
-                    groups, cells(self.robustness, metric, scale, condition=c, rule=rule), strict=True
-                ):
+                texts = cells(self.robustness, metric, scale, condition=c, rule=rule)
+                for g, text in zip(groups, texts, strict=True):
                     d = pick(self.robustness, group=g.key, condition=c, rule=rule)
                     paired = d is not None and c != "nominal"
                     row.append(text + (f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})" if paired else ""))  # type: ignore[index]
