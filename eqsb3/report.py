@@ -422,7 +422,7 @@ PAPER_TASKS: dict[str, PaperTask] = {
 PAPER_GOALIE_PATTERN = ("left fast", "left slow", "right slow", "right fast")
 #: Display names and colours of the paper sweeps' entry labels.
 LABELS = {"qlearning": "Q-learning", "eq_paper": "EQ (paper)", "eq": "EQ (shipped config)", "dqn": "DQN"}
-RUN_KEYS = ("seed", "status", "trials", "wall_time_s")
+RUN_KEYS = ("seed", "status", "trials")
 COLORS = {"qlearning": "tab:orange", "eq_paper": "tab:blue", "eq": "tab:green", "dqn": "tab:purple"}
 
 
@@ -539,10 +539,8 @@ class PaperTables:
         runs, failures = find_runs(folder)
         if not runs:
             raise FileNotFoundError(f"no completed run folder under {folder}")
-        groups = [
-            PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml")))
-            for k, v in by_group(runs).items()
-        ]
+        found = by_group(runs).items()
+        groups = [PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml"))) for k, v in found]
         env_id = groups[0].config.env.id
         if env_id not in PAPER_TASKS:
             raise ValueError(f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {env_id!r}")
@@ -556,13 +554,10 @@ class PaperTables:
         env = gym.make(env_id, **kwargs)
         limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
         env.close()
-        policy, conditions = FunctionPolicy(task.scripted), ev.conditions
-        rows = evaluate_conditions(
-            policy, env_id, kwargs, conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs
-        )
-        tables = cls(
-            task, groups, limit, {r["condition"]: task_metrics(task, r, limit) for r in rows}, failures
-        )
+        protocol = (ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs)
+        rows = evaluate_conditions(FunctionPolicy(task.scripted), env_id, kwargs, *protocol)
+        measured = {r["condition"]: task_metrics(task, r, limit) for r in rows}
+        tables = cls(task, groups, limit, measured, failures)
         tables.compute()
         return tables
 
@@ -651,9 +646,8 @@ class PaperTables:
             series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
         refs = [(4.0, "paper, section 4.2: 4 functions at the end", "--")] if task.name == "goalie" else []
         ylim = (0, max((g.initial or 0) for g in self.groups) * 1.05)
-        panel = Panel(
-            "basis functions (training acts by the Boltzmann rule)", "trials", "count", series, refs, ylim
-        )
+        what = "basis functions (training acts by the Boltzmann rule)"
+        panel = Panel(what, "trials", "count", series, refs, ylim)
         title = f"{task.title}: mean, 95% CI over seeds"
         written.append(plot_panels([panel], out / f"{task.name}_basis.png", title))
         drawn = [g for g in self.groups if g.policies and g.config.callbacks.unification.enabled]
@@ -772,13 +766,10 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         scripted_rows += [{"task": task.name, "condition": c, **m} for c, m in tables.scripted.items()]
         for g in tables.groups:
             for run, basis in zip(g.runs, g.basis, strict=True):
-                row = {"task": task.name, "group": g.key, **{k: run.status.get(k) for k in RUN_KEYS[:3]}}
+                row = {"task": task.name, "group": g.key, **{k: run.status.get(k) for k in RUN_KEYS}}
                 row |= {"final_n_basis": basis[max(basis)] if basis else None}
-                runs.append(
-                    row
-                    | {k: run.status.get(k) for k in RUN_KEYS[3:]}
-                    | {"run_dir": os.path.relpath(run.run_dir, out)}
-                )
+                rel = os.path.relpath(run.run_dir, out)
+                runs.append(row | {"wall_time_s": run.status.get("wall_time_s"), "run_dir": rel})
         seeds = sorted({run.status.get("seed") for g in tables.groups for run in g.runs})
         sweeps.append({"folder": str(folder), "task": task.name, "seeds": seeds, "failed": failures})
     for name, rows in (("robustness", robust), ("scripted", scripted_rows), ("runs", runs)):
@@ -801,9 +792,7 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
         for ax, rule in zip(ax_row, RULES, strict=True):
             for k, g in enumerate(groups):
-                pts = [
-                    (c, pick(sel, group=g, condition=name, rule=rule)) for c, name in enumerate(conditions)
-                ]
+                pts = [(c, pick(sel, group=g, condition=cn, rule=rule)) for c, cn in enumerate(conditions)]
                 pts = [(c - 0.4 + 0.8 / len(groups) * (k + 0.5), r) for c, r in pts if r is not None]
                 low, high = metric_range(metric, pts[0][1]["time_limit"]) if pts else (0, 1)
                 y = np.array([r[metric] for _, r in pts])
