@@ -91,9 +91,8 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
         save_replay_buffer: bool = False,
         verbose: int = 0,
     ) -> None:
-        super().__init__(
-            max(save_freq // n_envs, 1), save_path, name_prefix, save_replay_buffer, verbose=verbose
-        )
+        every = max(save_freq // n_envs, 1)
+        super().__init__(every, save_path, name_prefix, save_replay_buffer, verbose=verbose)
         self.unification = unification
         self.n_trials = initial_trials
         self.due = False
@@ -116,10 +115,8 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
                 self.model.save_replay_buffer(self._checkpoint_path("replay_buffer_", extension="pkl"))  # type: ignore[attr-defined]
             if self.unification is not None:
                 self.unification.save(self._checkpoint_path("unification_", "npz"))  # type: ignore[attr-defined]
-            write_json_atomic(
-                Path(self._checkpoint_path(extension="json")),
-                {"timesteps": self.num_timesteps, "trials": self.n_trials},
-            )
+            done = {"timesteps": self.num_timesteps, "trials": self.n_trials}
+            write_json_atomic(Path(self._checkpoint_path(extension="json")), done)
 
 
 class StopTrainingOnInterrupt(BaseCallback):

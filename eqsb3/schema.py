@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import sys
 import types
 import typing
 from collections.abc import Sequence
@@ -21,6 +22,7 @@ from typing import Any, Literal, Union, get_args, get_origin
 
 import yaml
 
+EXIT_CONFIG_ERROR, EXIT_INTERRUPTED = 2, 130  # of every command-line tool
 NEWLINE_END = "\n..."  # what yaml.safe_dump adds after a plain scalar
 #: Extra text for an unknown key of a given dataclass (``{key}`` is the key), e.g. where it belongs.
 UNKNOWN_KEY_HINTS: dict[type, str] = {}
@@ -35,6 +37,13 @@ class ConfigError(ValueError):
 
 
 # ----------------------------------------------------------------------------- words
+def cli_error(prog: str, exc: ConfigError | KeyboardInterrupt) -> int:
+    """A command-line tool's one line on stderr for a config error (exit 2) or Ctrl-C (exit 130)."""
+    interrupted = isinstance(exc, KeyboardInterrupt)
+    print(f"{prog}: interrupted" if interrupted else f"{prog}: error: {exc}", file=sys.stderr)
+    return EXIT_INTERRUPTED if interrupted else EXIT_CONFIG_ERROR
+
+
 def describe_type(tp: Any) -> str:
     """A reader's name for a type hint ("an integer", "one of 'a', 'b'", ...)."""
     origin = get_origin(tp)

@@ -43,10 +43,10 @@ from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import read_json
-from eqsb3.schema import ConfigError
+from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
-EXIT_CONFIG_ERROR, EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 2, 1, 130
+EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
 RAY_INSTALL_HINT = 'pip install "eqsb3[ray]"'
 RULES = ("greedy", "stochastic")
 RULE_METRICS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "success_rate"))
@@ -254,12 +254,10 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
     varying = [k for k in values_of if len(values_of[k]) > 1]
     last = collections.Counter(k.rsplit(".", 1)[-1] for k in varying)
     short_names = {k: k.rsplit(".", 1)[-1] if last[k.rsplit(".", 1)[-1]] == 1 else k for k in varying}
-    names = [
-        ",".join(
-            [p[3], *filter(None, p[6:7])] + [f"{short_names[k]}={v}" for k, _, v in p[7] if k in short_names]
-        )
-        for p in pieces
-    ]
+    names = []
+    for p in pieces:
+        varied = [f"{short_names[k]}={v}" for k, _, v in p[7] if k in short_names]
+        names.append(",".join([p[3], *filter(None, p[6:7]), *varied]))
     identities = [json.dumps([p[1].config, p[4], p[5], [t for _, t, _ in p[7]]]) for p in pieces]
     sharing: dict[str, set[str]] = collections.defaultdict(set)
     for name, identity in zip(names, identities, strict=True):
@@ -506,13 +504,18 @@ def check_backend(
         import_ray()
 
 
-def add_backend_options(parser: argparse.ArgumentParser, choices: Sequence[str], what: str) -> None:
-    """``--backend``, ``--address``, ``--max-concurrent``, ``--log-dir``, ``--seed``, ``--set``, ``--name``.
+def add_backend_options(
+    parser: argparse.ArgumentParser, choices: Sequence[str], what: str, tool: str
+) -> None:
+    """``--config``, ``--backend``, ``--address``, ``--max-concurrent``, ``--log-dir``, ``--seed``, ``--set``,
+    ``--name`` of a many-runs tool.
 
     :param choices: the tool's backends, the default first
     :param what: what runs at once (``cells``, ``trials``)
+    :param tool: what its config is (``sweep``, ``tune``)
     """
     add = parser.add_argument
+    add("--config", required=True, metavar="FILE|NAME", help=f"the {tool} config (file or name)")
     add("--backend", default=choices[0], choices=choices, help=f"default: {choices[0]}")
     add("--address", metavar="ADDR", help="with --backend ray: join this cluster (auto, HOST:PORT)")
     add("--max-concurrent", type=int, metavar="N", help=f"{what} at once (default: the cores)")
@@ -804,10 +807,7 @@ def build_parser() -> argparse.ArgumentParser:
         "[--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...] [--dry-run]",
         epilog="Shipped sweeps: compare_ball (EQ vs Q-learning vs DQN, 5 seeds), paper_ball, paper_goalie.",
     )
-    parser.add_argument(
-        "--config", required=True, metavar="FILE|NAME", help="the sweep config (file or name)"
-    )
-    add_backend_options(parser, ("local", "ray"), "cells")
+    add_backend_options(parser, ("local", "ray"), "cells", "sweep")
     parser.add_argument("--no-plot", action="store_true", help="do not write the report at the end")
     parser.add_argument("--dry-run", action="store_true", help="list the cells and what resume would skip")
     return parser
@@ -832,12 +832,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         plot = False if args.no_plot else None
         result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
-    except ConfigError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_CONFIG_ERROR
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except (ConfigError, KeyboardInterrupt) as exc:
+        return cli_error(PROG, exc)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

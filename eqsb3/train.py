@@ -60,12 +60,10 @@ from eqsb3.config import (
 )
 from eqsb3.evaluation import EvaluationResult, make_eval_env, time_limit_of
 from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
-from eqsb3.schema import one_line
+from eqsb3.schema import EXIT_INTERRUPTED, cli_error, one_line
 from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.train"
-EXIT_CONFIG_ERROR = 2
-EXIT_INTERRUPTED = 130
 FINAL_KEYS = ("trials", "timesteps", "n_episodes", "mean_steps_to_goal", "mean_reward")  # of status.json
 
 
@@ -471,12 +469,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         config = load_config(args.config, overrides=args.set, seeds=args.seed, resume=args.resume)
         results = train(check_config(config), args.log_dir)
-    except ConfigError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_CONFIG_ERROR
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except (ConfigError, KeyboardInterrupt) as exc:
+        return cli_error(PROG, exc)
     return EXIT_INTERRUPTED if results and results[-1].status == "interrupted" else 0
 
 

@@ -28,7 +28,7 @@ from eqsb3.config import Config, check_config, dump_config, find_config, from_di
 from eqsb3.evaluation import read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import report_sweep
-from eqsb3.schema import ConfigError
+from eqsb3.schema import ConfigError, cli_error
 from eqsb3.sweep import (
     RAY_INSTALL_HINT,
     Job,
@@ -40,7 +40,7 @@ from eqsb3.sweep import (
 )
 
 PROG = "eqsb3.tune"
-EXIT_CONFIG_ERROR, EXIT_ALL_FAILED, EXIT_INTERRUPTED = 2, 1, 130
+EXIT_ALL_FAILED, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
 TRIAL_FIELDS: tuple[str, ...] = ("trial", "status", "objective", "params", "per_seed", "run_dirs", "error")
 BACKENDS = ("ray", "local")
 
@@ -442,21 +442,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Tune a training config's keys with Optuna's TPE on the paper's metric (Ray or local).",
         epilog="Shipped tune config: tune_eq_ball.",
     )
-    parser.add_argument("--config", required=True, metavar="FILE|NAME", help="the tune config (file or name)")
+    add_backend_options(parser, BACKENDS, "trials", "tune")
     parser.add_argument("--n-trials", type=int, metavar="N", help="number of trials (replaces n_trials)")
-    add_backend_options(parser, BACKENDS, "trials")
     args = parser.parse_args(argv)
     try:
         schema.check_positive("--n-trials", args.n_trials)
         check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)
-    except ConfigError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_CONFIG_ERROR
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except (ConfigError, KeyboardInterrupt) as exc:
+        return cli_error(PROG, exc)
     return result.exit_status
 
 
