@@ -29,7 +29,7 @@ from gymnasium.wrappers import RenderCollection
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm
 from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate, make_eval_env
-from eqsb3.schema import one_line
+from eqsb3.schema import cli_error, one_line
 from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.enjoy"
@@ -44,10 +44,8 @@ def check_video_support(path: str) -> None:
     needed = ["imageio"] + (["imageio_ffmpeg"] if suffix == ".mp4" else [])
     for module in needed:
         if importlib.util.find_spec(module) is None:
-            raise ConfigError(
-                "--video",
-                f"expected {module} to be installed for {suffix} videos: pip install 'eqsb3[video]'",
-            )
+            install = "pip install 'eqsb3[video]'"
+            raise ConfigError("--video", f"expected {module} to be installed for {suffix} videos: {install}")
 
 
 def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> None:
@@ -111,8 +109,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ConfigError("--model", f"expected a model .zip, found no file {str(model_path)!r}")
         algo_cls = resolve_algorithm(config.algo.name)
     except ConfigError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+        return cli_error(PROG, exc)
 
     import eqsb3  # noqa: F401  (registers the paper's envs)
 
