@@ -68,27 +68,23 @@ def main(argv: list[str] | None = None) -> int:
         return lambda: (EQ("RBFPolicy", vec(n), **RBF), callback())
 
     chunk = (EQ.rollout_steps, "step")  # the same collect_rollouts chunks as EQ
+
+    def dqn(starts: int, freq: Any) -> Callable[[], tuple[Any, Any]]:
+        return lambda: (DQN("MlpPolicy", vec(), learning_starts=starts, train_freq=freq, seed=0), None)
+
     builds: dict[str, tuple[Callable[[], tuple[Any, Any]], int]] = {
-        "random": (
-            lambda: (DQN("MlpPolicy", vec(), learning_starts=10**9, train_freq=chunk, seed=0), None),
-            args.steps,
-        ),
+        "random": (dqn(10**9, chunk), args.steps),
         "eq": (eq(1), args.steps),
         "eq_no_callback": (eq(1, lambda: None), args.steps),
         "eq_no_merge": (eq(1, lambda: UnificationCallback(threshold=float("inf"))), args.steps),
-        "dqn": (
-            lambda: (DQN("MlpPolicy", vec(), learning_starts=0, train_freq=1, seed=0), None),
-            args.dqn_steps,
-        ),
+        "dqn": (dqn(0, 1), args.dqn_steps),
         "eq_x8": (eq(8), args.steps),
     }
     results: dict[str, list[tuple[float, float]]] = {name: [] for name in builds}
     for _ in range(args.repeats):
         for name, (build, steps) in builds.items():
             results[name].append(steps_per_second(build, steps))
-    wall, cpu = (
-        {name: statistics.median(v[i] for v in values) for name, values in results.items()} for i in (0, 1)
-    )
+    wall, cpu = ({name: statistics.median(v[i] for v in vs) for name, vs in results.items()} for i in (0, 1))
     pairs = {"eq / random": ("eq", "random"), "eq / dqn": ("eq", "dqn"), "eq_x8 / eq": ("eq_x8", "eq")}
     ratios = {name: (wall[a] / wall[b], cpu[a] / cpu[b]) for name, (a, b) in pairs.items()}
     own = [1e6 * (1.0 / med["eq_no_merge"] - 1.0 / med["eq_no_callback"]) for med in (wall, cpu)]

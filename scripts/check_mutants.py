@@ -62,16 +62,10 @@ def main(argv: list[str] | None = None) -> int:
         f"Command: `python scripts/check_mutants.py --output results/mutants.md`; tests run: {tests}",
         "",
     ]
-    body = [
-        [
-            m["name"],
-            m["what"],
-            f"`{m['path']}`",
-            outcome,
-            "<br>".join(f"`{t.split('/')[-1]}`" for t in failed) or "-",
-        ]
-        for m, outcome, failed in rows
-    ]
+    body = []
+    for m, outcome, failed in rows:
+        failing = "<br>".join(f"`{t.split('/')[-1]}`" for t in failed) or "-"
+        body.append([m["name"], m["what"], f"`{m['path']}`", outcome, failing])
     emit(lines + md_table(["mutant", "change", "file", "outcome", "failing tests"], body)[:-1], args.output)
     return 0 if all(outcome == "caught" for _, outcome, _ in rows) else 1
 
