@@ -7,14 +7,10 @@
     python -m eqsb3.report runs/compare_ball --out results --rule stochastic
     python -m eqsb3.report --paper runs/paper_ball runs/paper_goalie --out results/paper
 
-Everything is read from what the trainer records in each run folder. A sweep folder or log dir
-gets ``learning_curves.png`` (a panel per action rule, a curve per group, plus SB3's
-``rollout/ep_len_mean``), ``final_metrics.md`` and ``.csv``. ``--paper`` writes the
-reproduction's curves, basis counts, allocations, robustness and the scripted reference (by the
-same protocol) as PNGs, CSVs, ``tables.md`` (tables only; the prose is the hand-written
-``README.md`` beside it) and ``manifest.json``. Intervals are Student-t 95% over seeds
-(:func:`mean_ci`): the quantile from a table (df 1-30), then the Cornish-Fisher expansion
-(within 1e-4), not SciPy (40 MB).
+Everything is read from what the trainer records in each run folder. What a sweep folder gets:
+README, "A comparison sweep on a laptop"; what ``--paper`` writes: ``results/paper/README.md``.
+Intervals are Student-t 95% over seeds (:func:`mean_ci`): the quantile from a table (df 1-30),
+then the Cornish-Fisher expansion (within 1e-4), not SciPy (40 MB).
 """
 
 from __future__ import annotations
@@ -246,11 +242,9 @@ def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, 
         "algo",
         "runs",
         "trials",
-        "steps to goal, greedy",
-        "success",
-        "steps to goal, stochastic",
+        *(h for r in RULES for h in (f"steps to goal, {r}", "success")),
     ]
-    lines = md_table([*header, "success", "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
+    lines = md_table([*header, "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
     lines.append(
         "Mean steps to the goal at each run's final evaluation (a failed episode counts as the time "
         "limit), mean over the runs; ± is the 95% confidence interval of that mean (Student's t)."
@@ -428,6 +422,7 @@ PAPER_TASKS: dict[str, PaperTask] = {
 PAPER_GOALIE_PATTERN = ("left fast", "left slow", "right slow", "right fast")
 #: Display names and colours of the paper sweeps' entry labels.
 LABELS = {"qlearning": "Q-learning", "eq_paper": "EQ (paper)", "eq": "EQ (shipped config)", "dqn": "DQN"}
+RUN_KEYS = ("seed", "status", "trials")
 COLORS = {"qlearning": "tab:orange", "eq_paper": "tab:blue", "eq": "tab:green", "dqn": "tab:purple"}
 
 
@@ -544,10 +539,8 @@ class PaperTables:
         runs, failures = find_runs(folder)
         if not runs:
             raise FileNotFoundError(f"no completed run folder under {folder}")
-        groups = [
-            PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml")))
-            for k, v in by_group(runs).items()
-        ]
+        found = by_group(runs).items()
+        groups = [PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml"))) for k, v in found]
         env_id = groups[0].config.env.id
         if env_id not in PAPER_TASKS:
             raise ValueError(f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {env_id!r}")
@@ -561,13 +554,10 @@ class PaperTables:
         env = gym.make(env_id, **kwargs)
         limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
         env.close()
-        policy, conditions = FunctionPolicy(task.scripted), ev.conditions
-        rows = evaluate_conditions(
-            policy, env_id, kwargs, conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs
-        )
-        tables = cls(
-            task, groups, limit, {r["condition"]: task_metrics(task, r, limit) for r in rows}, failures
-        )
+        protocol = (ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs)
+        rows = evaluate_conditions(FunctionPolicy(task.scripted), env_id, kwargs, *protocol)
+        measured = {r["condition"]: task_metrics(task, r, limit) for r in rows}
+        tables = cls(task, groups, limit, measured, failures)
         tables.compute()
         return tables
 
@@ -591,29 +581,21 @@ class PaperTables:
                     robust.setdefault((g.key, condition, rule), []).append(m | delta)
             for trials in range(max(max(b, default=0) for b in g.basis) + 1) if g.initial is not None else ():
                 values = [basis_at(b, trials, g.initial) for b in g.basis]
-                row = {
-                    "group": g.key,
-                    "trials": trials,
-                    "n_seeds": len(values),
-                    **stats_row("n_basis", values),
-                }
-                row |= {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
-                self.basis.append(row)
+                extra = {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
+                self.basis.append(
+                    stats_of([{"n_basis": v} for v in values], group=g.key, trials=trials) | extra
+                )
             for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
-                greedy, mu = policy.q_values(policy.mu_np).argmax(axis=1), policy.mu_np
+                mu, sd = policy.mu_np, np.sqrt(np.diagonal(policy.cov_np, axis1=1, axis2=2))
+                greedy, head = (
+                    policy.q_values(mu).argmax(axis=1),
+                    {"group": g.key, "seed": run.status.get("seed")},
+                )
                 for rank, m in enumerate(np.lexsort(mu.T[::-1])):
-                    row = {
-                        "group": g.key,
-                        "seed": run.status.get("seed"),
-                        "n_basis": policy.n_basis,
-                        "rank": rank,
-                    }
+                    row = head | {"n_basis": policy.n_basis, "rank": rank}
                     row["greedy_action"] = task.action_names[int(greedy[m])]
-                    for i, value in enumerate(mu[m]):
-                        row |= {
-                            f"center_{i}": float(value),
-                            f"sigma_{i}": float(np.sqrt(policy.cov_np[m][i, i])),
-                        }
+                    for i in range(mu.shape[1]):
+                        row |= {f"center_{i}": float(mu[m, i]), f"sigma_{i}": float(sd[m, i])}
                     self.allocation.append(row)
         ordered = sorted(curves.items(), key=lambda item: (keys.index(item[0][0]), *item[0][1:]))
         self.curves = [stats_of(v, group=g, rule=r, trials=t) for (g, r, t), v in ordered]
@@ -664,9 +646,8 @@ class PaperTables:
             series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
         refs = [(4.0, "paper, section 4.2: 4 functions at the end", "--")] if task.name == "goalie" else []
         ylim = (0, max((g.initial or 0) for g in self.groups) * 1.05)
-        panel = Panel(
-            "basis functions (training acts by the Boltzmann rule)", "trials", "count", series, refs, ylim
-        )
+        what = "basis functions (training acts by the Boltzmann rule)"
+        panel = Panel(what, "trials", "count", series, refs, ylim)
         title = f"{task.title}: mean, 95% CI over seeds"
         written.append(plot_panels([panel], out / f"{task.name}_basis.png", title))
         drawn = [g for g in self.groups if g.policies and g.config.callbacks.unification.enabled]
@@ -717,9 +698,9 @@ class PaperTables:
                 body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
                 lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *md_table(["trials", *names], body)]
         groups = [g for g in groups if g.initial is not None]
+        paper = task.paper_basis
         body = [
-            [str(t), fmt(task.paper_basis.get(t)), *cells(self.basis, "n_basis", 1, trials=t)]
-            for t in task.basis_points
+            [str(t), fmt(paper.get(t)), *cells(self.basis, "n_basis", 1, trials=t)] for t in task.basis_points
         ]
         lines += ["**Basis functions after N trials** (mean [95% CI] over seeds)", ""]
         lines += md_table(["trials", "paper", *(g.label for g in groups)], body)
@@ -729,13 +710,10 @@ class PaperTables:
             patterns = [tuple(r["greedy_action"] for r in rows if r["seed"] == s) for s in seeds]
             text = f"- {g.label}: final counts {sorted(len(p) for p in patterns)}"
             if task.name == "goalie":
-                found = patterns.count(PAPER_GOALIE_PATTERN)
-                text += (
-                    f"; the paper's four ({', '.join(PAPER_GOALIE_PATTERN)}) in {found} of {len(seeds)} seeds"
-                )
-            common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[
-                :3
-            ]  # ties: first seen first
+                four, found = ", ".join(PAPER_GOALIE_PATTERN), patterns.count(PAPER_GOALIE_PATTERN)
+                text += f"; the paper's four ({four}) in {found} of {len(seeds)} seeds"
+            # the three most common, ties: first seen first
+            common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[:3]
             common_text = "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
             lines.append(f"{text}; greedy actions by centre: {common_text}")
         groups, (metric, label, scale) = self.groups, task.metrics[0]
@@ -744,9 +722,8 @@ class PaperTables:
             body = []
             for c in conditions:
                 row = [fmt(self.scripted.get(c, {}).get(metric), 1, scale=scale)]
-                for g, text in zip(
-                    groups, cells(self.robustness, metric, scale, condition=c, rule=rule), strict=True
-                ):
+                texts = cells(self.robustness, metric, scale, condition=c, rule=rule)
+                for g, text in zip(groups, texts, strict=True):
                     d = pick(self.robustness, group=g.key, condition=c, rule=rule)
                     paired = d is not None and c != "nominal"
                     row.append(text + (f" (Δ {fmt(d[f'delta_{metric}'], 1, scale=scale)})" if paired else ""))  # type: ignore[index]
@@ -774,8 +751,8 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         "# Reproduction of the paper: tables",
         "",
         f"{head}; `README.md` beside it says what is measured.",
+        "",
     ]
-    lines.append("")
     written, robust, runs, scripted_rows, sweeps = [], [], [], [], []
     for folder in folders:
         tables = PaperTables.read(folder)
@@ -789,16 +766,10 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         scripted_rows += [{"task": task.name, "condition": c, **m} for c, m in tables.scripted.items()]
         for g in tables.groups:
             for run, basis in zip(g.runs, g.basis, strict=True):
-                row = {
-                    "task": task.name,
-                    "group": g.key,
-                    **{k: run.status.get(k) for k in ("seed", "status", "trials")},
-                }
-                row |= {
-                    "final_n_basis": basis[max(basis)] if basis else None,
-                    "wall_time_s": run.status.get("wall_time_s"),
-                }
-                runs.append(row | {"run_dir": os.path.relpath(run.run_dir, out)})
+                row = {"task": task.name, "group": g.key, **{k: run.status.get(k) for k in RUN_KEYS}}
+                row |= {"final_n_basis": basis[max(basis)] if basis else None}
+                rel = os.path.relpath(run.run_dir, out)
+                runs.append(row | {"wall_time_s": run.status.get("wall_time_s"), "run_dir": rel})
         seeds = sorted({run.status.get("seed") for g in tables.groups for run in g.runs})
         sweeps.append({"folder": str(folder), "task": task.name, "seeds": seeds, "failed": failures})
     for name, rows in (("robustness", robust), ("scripted", scripted_rows), ("runs", runs)):
@@ -821,9 +792,7 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
         for ax, rule in zip(ax_row, RULES, strict=True):
             for k, g in enumerate(groups):
-                pts = [
-                    (c, pick(sel, group=g, condition=name, rule=rule)) for c, name in enumerate(conditions)
-                ]
+                pts = [(c, pick(sel, group=g, condition=cn, rule=rule)) for c, cn in enumerate(conditions)]
                 pts = [(c - 0.4 + 0.8 / len(groups) * (k + 0.5), r) for c, r in pts if r is not None]
                 low, high = metric_range(metric, pts[0][1]["time_limit"]) if pts else (0, 1)
                 y = np.array([r[metric] for _, r in pts])
