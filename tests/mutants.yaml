@@ -7,7 +7,7 @@
                 out,
                 phi,
                 out_next,
-                buffer_action.reshape(-1).tolist(),
+                (buffer_action if buffer_action.ndim == 1 else buffer_action.reshape(-1)).tolist(),
                 reward.tolist(),
                 discounts,
   new: |2
@@ -25,13 +25,13 @@
 - name: min-basis
   what: min_basis off by one (merging down to min_basis - 1)
   path: eqsb3/unification.py
-  old: 'if n_basis <= self.min_basis:'
-  new: 'if n_basis < self.min_basis:'
+  old: 'if n_basis <= max(self.min_basis, 1):'
+  new: 'if n_basis < max(self.min_basis, 1):'
 - name: temperature
   what: the callback's own temperature ignored (always the policy's)
   path: eqsb3/unification.py
-  old: policy.temperature if self.temperature is None else self.temperature,
-  new: policy.temperature,
+  old: return self.model.policy.temperature if self.temperature is None else self.temperature
+  new: return self.model.policy.temperature
 - name: merge-normalize
   what: normalize_output not passed to the merge
   path: eqsb3/unification.py
