@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import bisect
 import sys
+import time
 from collections.abc import Sequence
 from contextlib import AbstractContextManager
 from pathlib import Path
@@ -213,6 +214,7 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         self._pending = False
         self._next_step_eval: int | None = None
         self.last_eval_timesteps: int | None = None
+        self.eval_time_s = 0.0  # seconds spent evaluating (``time/eval_time_s``: training speed without it)
         self.last_results: dict[str, EvaluationResult] = {}
         self.history: list[dict[str, Any]] = []
 
@@ -244,6 +246,7 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         """Evaluate now by every rule, log the ``eval/*`` tags, append to the CSV; results by rule."""
         if self.model.get_vec_normalize_env() is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
+        started = time.perf_counter()
         results = evaluate_rules(self.model, self.eval_env, self.n_eval_episodes, self.rules, self.seed)  # type: ignore[arg-type]
         rows = [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
         if self.csv_path is not None:
@@ -258,7 +261,9 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
                 where = f"after {self.n_trials} trials ({self.num_timesteps} steps), {rule}"
                 r = result
                 print(f"Eval {where}: steps to goal {r.mean_steps_to_goal:.1f}, success {r.success_rate:.2f}")
+        self.eval_time_s += time.perf_counter() - started
         self.logger.record("eval/trials", self.n_trials)
+        self.logger.record("time/eval_time_s", round(self.eval_time_s, 3), exclude="tensorboard")
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(self.num_timesteps)
         primary = results[self.primary]

@@ -215,7 +215,7 @@ def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
     for row in rows:
         row["trials"] = int(row["trials"]) if row["trials"] else None
         row.update({key: int(row[key]) for key in ("timesteps", "n_episodes")})
-        row.update({key: float(row[key]) for key in CSV_FIELDS[4:]})
+        row.update({key: float(row[key] or "nan") for key in CSV_FIELDS[4:]})  # "": NaN (no success info)
     return rows
 
 

@@ -34,6 +34,7 @@ import numpy as np
 
 import eqsb3_envs.ball
 import eqsb3_envs.goalie
+from eqsb3 import schema
 from eqsb3.evaluation import FunctionPolicy, evaluate_conditions, read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.policies import DEFAULT_CELLS_PER_AXIS
@@ -51,6 +52,11 @@ RULES = ("greedy", "stochastic")
 RULE_TITLES = {"greedy": "greedy rule (argmax)", "stochastic": "stochastic rule (EQ: Boltzmann, eq. 27)"}
 TRAINING_TAG = "rollout/ep_len_mean"
 RULE_COLUMNS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "ci95", "success_rate"))
+THRESHOLD_NOTE = (
+    "Greedy evaluations, mean [95% confidence interval] over seeds (Student's t). Env steps to the first "
+    "evaluation whose mean return reaches the threshold: over the seeds that reached it. Env steps/s: "
+    "of training, without the evaluations; wall time: the whole run."
+)
 TABLE_FIELDS = ("group", "algo", "env", "runs", "failed", "trials", *RULE_COLUMNS, "n_basis", "wall_time_s")
 
 
@@ -78,6 +84,7 @@ class ReportOutputs:
     csv: Path
     table: list[dict[str, Any]] = field(default_factory=list)
     failures: list[dict[str, Any]] = field(default_factory=list)
+    thresholds: list[Path] = field(default_factory=list)  # with ``report.thresholds``: report_thresholds
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -279,7 +286,7 @@ class Panel:
     ylabel: str
     series: list[Series]
     refs: list[tuple[float, str, str]] = field(default_factory=list)
-    ylim: tuple[float, float] | None = None
+    ylim: tuple[float | None, float | None] | None = None  # (None, None): no clipping, automatic
 
 
 def pyplot() -> Any:
@@ -302,6 +309,7 @@ def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | No
     for ax, panel in zip(axes.flat, panels, strict=False):
         means = [float(np.nanmax(s.mean)) for s in panel.series if len(s.x) and not np.isnan(s.mean).all()]
         bottom, top = panel.ylim or (0.0, max(means, default=1.0))
+        bottom, top = -np.inf if bottom is None else bottom, np.inf if top is None else top
         for s in panel.series:
             (line,) = ax.plot(s.x, s.mean, marker=s.marker, ms=3.5, lw=1.6, color=s.color, label=s.label)
             low, high = np.clip(s.mean - s.half, bottom, top), np.clip(s.mean + s.half, bottom, top)
@@ -375,7 +383,96 @@ def report_sweep(
     md = out / "final_metrics.md"
     write_text_atomic(md, f"# {root.resolve().name}: final metrics\n\n" + markdown_table(rows, failures))
     write_csv(out / "final_metrics.csv", rows, TABLE_FIELDS)
-    return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures))
+    spec = report_config(
+        schema.read_yaml(root / "sweep.yaml").get("report") if (root / "sweep.yaml").is_file() else None
+    )
+    extra = report_thresholds(runs, spec.thresholds, out, root.resolve().name) if spec.thresholds else []
+    return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures), extra)
+
+
+# ----------------------------------------------------------------------------- thresholds
+@dataclass
+class ReportConfig:
+    """The ``report:`` section of a sweep config (configs/README.md, "Sweep configs")."""
+
+    thresholds: dict[str, float] = field(default_factory=dict)  # env id -> greedy mean return to reach
+
+
+def report_config(data: Any) -> ReportConfig:
+    """Check a ``report:`` section (:class:`eqsb3.schema.ConfigError` on a bad key or value)."""
+    spec = schema.build(ReportConfig, data if data is not None else {}, "report")
+    where = "report.thresholds."
+    spec.thresholds = {k: schema.convert(v, float, where + k) for k, v in spec.thresholds.items()}
+    return spec
+
+
+def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """A run's greedy evaluations, and: env steps to the first whose mean return reaches ``threshold``
+    (``None``: never), the last one's return, the final basis count, steps/s of training
+    (wall-clock less ``time/eval_time_s``), the wall-clock."""
+    rows = read_evaluations(run.run_dir / "evaluations.csv")
+    greedy = sorted((r for r in rows if r["rule"] == "greedy"), key=lambda r: r["timesteps"])
+    progress = read_csv(run.run_dir / "progress.csv")
+    evaluating = [float(r["time/eval_time_s"]) for r in progress if r.get("time/eval_time_s")]
+    s, wall = run.status, float(run.status.get("wall_time_s") or math.nan)
+    out = {
+        "steps_to_threshold": next((r["timesteps"] for r in greedy if r["mean_reward"] >= threshold), None)
+    }
+    out |= {"last_return": greedy[-1]["mean_reward"] if greedy else None, "n_basis": s.get("n_basis")}
+    out["steps_per_s"] = (s.get("timesteps") or 0) / (wall - (evaluating[-1] if evaluating else 0.0))
+    return greedy, out | {"wall_time_s": wall}
+
+
+def report_thresholds(
+    runs: Sequence[RunInfo], thresholds: dict[str, float], out: Path, title: str
+) -> list[Path]:
+    """Per group: ``thresholds.md`` / ``.csv`` (:func:`threshold_run` over seeds: mean and 95% interval;
+    steps to the threshold over the seeds that reached it), the greedy return against env steps
+    (``greedy_curves.png`` / ``.csv``, a panel per env) and EQ's basis count (``basis_curves.png``)."""
+    table, curves, per_run, panels, basis = [], [], [], [], []
+    for group, members in by_group(runs).items():
+        env = str(members[0].status.get("env"))
+        head = {"group": group, "algo": members[0].status.get("algo"), "env": env}
+        done = [threshold_run(run, thresholds.get(env, math.nan)) for run in members]
+        per_run += [
+            head | {"seed": run.status.get("seed")} | d for run, (_, d) in zip(members, done, strict=True)
+        ]
+        reached = sum(d["steps_to_threshold"] is not None for _, d in done)
+        table.append(stats_of([d for _, d in done], **head, threshold=thresholds.get(env), reached=reached))
+        points: dict[int, list[dict[str, float]]] = {}
+        for r in (r for greedy, _ in done for r in greedy):
+            points.setdefault(r["timesteps"], []).append({"mean_reward": r["mean_reward"]})
+        curves += [stats_of(v, group=group, env=env, timesteps=t) for t, v in sorted(points.items())]
+    for env in dict.fromkeys(r["env"] for r in table):
+        groups = [r["group"] for r in table if r["env"] == env]
+        refs = [(thresholds[env], f"threshold {thresholds[env]:g}", "--")] if env in thresholds else []
+        series = [rows_series(curves, g, "mean_reward", "timesteps") for g in groups]
+        panels.append(Panel(env, "env steps", "greedy mean return", series, refs, (None, None)))
+        counts = [(g, *training_curve([r for r in runs if r.group == g], "eq/n_basis")) for g in groups]
+        series = [Series(f"{g} (n={n})", x, m, h, marker=None) for g, x, m, h, n in counts if len(x)]
+        basis += [Panel(env, "env steps", "basis functions", series)] if series else []
+    body = []
+    for r in table:
+        cells = [r["group"], r["algo"], r["env"], fmt(r["threshold"], 0), fmt_ci(r, "steps_to_threshold", 0)]
+        cells += [
+            f"{r['reached']} of {r['n_seeds']}",
+            fmt_ci(r, "last_return"),
+            fmt_ci(r, "n_basis", missing=""),
+        ]
+        body.append([*cells, fmt_ci(r, "steps_per_s", 0), fmt_ci(r, "wall_time_s")])
+    header = ["group", "algo", "env", "threshold", "env steps to threshold", "seeds reached"]
+    header += ["greedy return, last", "basis functions", "env steps/s", "wall time (s)"]
+    lines = [f"# {title}: env steps to the threshold", "", *md_table(header, body, "llll" + "r" * 6)]
+    lines.append(THRESHOLD_NOTE)
+    write_text_atomic(out / "thresholds.md", "\n".join(lines) + "\n")
+    for name, rows in (("thresholds", table), ("thresholds_runs", per_run), ("greedy_curves", curves)):
+        write_csv(out / f"{name}.csv", rows)
+    written = [out / f"{n}.csv" for n in ("thresholds", "thresholds_runs", "greedy_curves")]
+    band = "mean over seeds, 95% bands"
+    written.append(plot_panels(panels, out / "greedy_curves.png", f"{title}: greedy return, {band}"))
+    if basis:
+        written.append(plot_panels(basis, out / "basis_curves.png", f"{title}: basis functions (EQ), {band}"))
+    return [out / "thresholds.md", *written]
 
 
 def emit(lines: list[str], output: Path | None) -> None:
@@ -448,13 +545,20 @@ def metric_range(metric: str, limit: float) -> tuple[float, float]:
     return (0.0, 1.0) if metric in ("success_rate", "save_rate", "between_fraction") else (0.0, float(limit))
 
 
-def fmt_ci(row: dict[str, Any] | None, metric: str, limit: float, scale: float = 1.0) -> str:
-    """``mean [low, high]`` of a row of :func:`stats_row` columns, clipped to the metric's range."""
+def fmt_ci(
+    row: dict[str, Any] | None,
+    metric: str,
+    digits: int = 1,
+    scale: float = 1.0,
+    bounds: tuple[float, float] = (-math.inf, math.inf),
+    missing: str = "-",
+) -> str:
+    """``mean [low, high]`` of a row of :func:`stats_row` columns, the interval clipped to ``bounds``."""
     if row is None or math.isnan(row.get(metric, math.nan)):
-        return "-"
-    low, high = metric_range(metric, limit)
-    lo, hi = max(row[f"{metric}_ci_low"], low) * scale, min(row[f"{metric}_ci_high"], high) * scale
-    return f"{row[metric] * scale:.1f}" + ("" if math.isclose(lo, hi) else f" [{lo:.1f}, {hi:.1f}]")
+        return missing
+    lo, hi = max(row[f"{metric}_ci_low"], bounds[0]) * scale, min(row[f"{metric}_ci_high"], bounds[1]) * scale
+    text = f"{row[metric] * scale:.{digits}f}"
+    return text + ("" if math.isclose(lo, hi) else f" [{lo:.{digits}f}, {hi:.{digits}f}]")
 
 
 def read_basis(run_dir: Path) -> dict[int, int]:
@@ -503,6 +607,24 @@ def stats_of(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
     for name in rows[0] if rows else ():
         out.update(stats_row(name, [r[name] for r in rows]))
     return out
+
+
+def rows_series(
+    rows: list[dict[str, Any]],
+    group: str,
+    metric: str,
+    x: str,
+    scale: float = 1.0,
+    label: str | None = None,
+    color: Any = None,
+    marker: str | None = "o",
+    **where: Any,
+) -> Series:
+    """A group's curve of a metric against ``x``, from rows of :func:`stats_of` (with ``where``)."""
+    sel = [r for r in rows if r["group"] == group and all(r[k] == v for k, v in where.items())]
+    xs, mean, high = (np.array([r[k] for r in sel], float) for k in (x, metric, f"{metric}_ci_high"))
+    label = label or f"{group} (n={max((r['n_seeds'] for r in sel), default=0)})"
+    return Series(label, xs, mean * scale, (high - mean) * scale, color, marker)
 
 
 def pick(rows: Sequence[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
@@ -614,16 +736,10 @@ class PaperTables:
         values = [[r for r in g.runs[i].evaluations() if r["rule"] == "stochastic"][-1][key] for i in pool]
         return pool[int(np.argmin(np.abs(np.array(values) - np.median(values))))]
 
-    def series(
-        self, rows: list[dict[str, Any]], g: PaperGroup, metric: str, scale: float, **where: Any
-    ) -> Series:
-        """A group's curve of a metric against trials, from rows of :func:`stats_row` columns."""
-        sel = [r for r in rows if r["group"] == g.key and all(r[k] == v for k, v in where.items())]
-        x, mean, high = (
-            np.array([r[k] for r in sel], float) for k in ("trials", metric, f"{metric}_ci_high")
-        )
-        marker = "o" if where else None
-        return Series(g.label, x, mean * scale, (high - mean) * scale, COLORS.get(g.key), marker)
+    def series(self, g: PaperGroup, metric: str, scale: float, **where: Any) -> Series:
+        """A group's curve against trials: of a metric by a rule (``where``), else of the basis count."""
+        rows, marker = (self.curves, "o") if where else (self.basis, None)
+        return rows_series(rows, g.key, metric, "trials", scale, g.label, COLORS.get(g.key), marker, **where)
 
     def figures(self, out: Path) -> list[Path]:
         """``<task>_curves.png``, ``<task>_basis.png``, ``<task>_allocation.png``."""
@@ -634,13 +750,13 @@ class PaperTables:
             refs += [(limit, f"time limit ({limit})", ":")] if metric == "steps" else []
             ylim = (0.0, metric_range(metric, limit)[1] * scale)
             for rule in RULES:
-                series = [self.series(self.curves, g, metric, scale, rule=rule) for g in self.groups]
+                series = [self.series(g, metric, scale, rule=rule) for g in self.groups]
                 xlabel = "trials (training episodes)"
                 panels.append(Panel(RULE_TITLES[rule], xlabel, ylabel, series, refs, ylim))
         n = max((r["n_seeds"] for r in self.curves), default=0)
         title = f"{task.title}: mean over {n} seeds, 95% t-bands (clipped to the metric's range)"
         written = [plot_panels(panels, out / f"{task.name}_curves.png", title, 2)]
-        series = [self.series(self.basis, g, "n_basis", 1.0) for g in self.groups if g.initial is not None]
+        series = [self.series(g, "n_basis", 1.0) for g in self.groups if g.initial is not None]
         if task.paper_basis:
             x, y = (np.array(v, float) for v in zip(*sorted(task.paper_basis.items()), strict=True))
             series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
@@ -690,7 +806,8 @@ class PaperTables:
         names = [g.label for g in groups]
 
         def cells(rows: list[dict[str, Any]], metric: str, scale: float, **where: Any) -> list[str]:
-            return [fmt_ci(pick(rows, group=g.key, **where), metric, limit, scale) for g in groups]
+            bounds = metric_range(metric, limit)
+            return [fmt_ci(pick(rows, group=g.key, **where), metric, 1, scale, bounds) for g in groups]
 
         for metric, label, scale in task.metrics:
             for rule in RULES:
@@ -882,7 +999,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: FOLDER: {exc}", file=sys.stderr)
         return 2
     print(outputs.markdown.read_text(), end="")
-    print(f"{PROG}: {outputs.png}, {outputs.markdown}, {outputs.csv}")
+    print(
+        f"{PROG}: " + ", ".join(map(str, [outputs.png, outputs.markdown, outputs.csv, *outputs.thresholds]))
+    )
     return 0
 
 

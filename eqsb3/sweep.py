@@ -42,7 +42,7 @@ import yaml
 from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import read_json
+from eqsb3.report import ReportConfig, read_json, report_config
 from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
@@ -83,6 +83,7 @@ class SweepConfig:  # a whole sweep config (its keys: configs/README.md)
     grid: dict[str, Any] = field(default_factory=dict)
     overrides: list[str] = field(default_factory=list)
     plot: bool = True
+    report: ReportConfig = field(default_factory=ReportConfig)
 
 
 @dataclass
@@ -191,6 +192,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     check_grid(spec.grid, "grid")
     for text in spec.overrides:
         schema.parse_override(text)
+    spec.report = report_config(data.get("report"))
     return spec
 
 
@@ -764,7 +766,10 @@ def locked_sweep(
             from eqsb3.report import report_sweep
 
             outputs = report_sweep(sweep_dir)
-            say(f"plots: {outputs.png}, table: {outputs.markdown}")
+            say(
+                f"plots: {outputs.png}, table: {outputs.markdown}"
+                + "".join(f", {p}" for p in outputs.thresholds)
+            )
         except Exception as exc:  # a plot must never fail a sweep whose runs are done
             print(f"{PROG}: warning: could not plot the sweep: {schema.one_line(exc)}", file=sys.stderr)
     return SweepResult(sweep_dir, relative_rows(records, sweep_dir), interrupted)

@@ -125,3 +125,49 @@ def test_cli(log_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert main([str(tmp_path / "nothing")]) == 2
     assert "eqsb3.report: error: FOLDER: expected a folder" in capsys.readouterr().err
     assert main([str(tmp_path)]) == 2  # a folder without runs
+
+
+def test_threshold_report_of_a_tiny_cartpole_sweep(tmp_path: Path) -> None:
+    """``report.thresholds``: steps to the first greedy evaluation at or above the threshold per
+    seed, the last greedy return, the basis count, checked against the run folders' own files."""
+    from eqsb3.schema import dump_yaml, read_yaml
+    from eqsb3.sweep import run_sweep, sweep_from_dict
+
+    box = {"algo.policy_kwargs.grid": [2, 2, 2, 2], "env.id": "CartPole-v1"}
+    box["algo.policy_kwargs.grid_bounds"] = [[-2.4, -3, -0.21, -3], [2.4, 3, 0.21, 3]]
+    every = {"budget.n_timesteps": 3000, "budget.n_episodes": None, "callbacks.evaluation.at_trials": None}
+    every |= {"callbacks.evaluation.every_steps": 1000, "callbacks.evaluation.n_episodes": 5}
+    every |= {"callbacks.evaluation.rules": ["greedy"], "callbacks.checkpoint.enabled": False}
+    every |= {"callbacks.unification.enabled": False}
+    sweep = {"name": "tiny", "configs": [{"config": "ball_eq", "label": "eq", "set": box}], "seeds": [0, 1]}
+    sweep |= {"set": every, "report": {"thresholds": {"CartPole-v1": 1000}}, "plot": False}
+    result = run_sweep(sweep_from_dict(sweep), tmp_path, quiet=True)
+    assert result.exit_status == 0
+    folder = tmp_path / "tiny"
+    per_seed = []
+    for run_dir in sorted(folder.glob("eq/*_seed*")):
+        with open(run_dir / "evaluations.csv", newline="") as fh:
+            per_seed.append([(int(r["timesteps"]), float(r["mean_reward"])) for r in csv.DictReader(fh)])
+    threshold = max(v for _, v in per_seed[0])  # seed 0 reaches it at its best point
+    firsts = [next((t for t, v in seed if v >= threshold), None) for seed in per_seed]
+    data = read_yaml(folder / "sweep.yaml")
+    data["report"]["thresholds"] = {"CartPole-v1": threshold}
+    (folder / "sweep.yaml").write_text(dump_yaml(data))
+    assert main([str(folder)]) == 0
+    with open(folder / "thresholds.csv", newline="") as fh:
+        (row,) = list(csv.DictReader(fh))
+    reached = [t for t in firsts if t is not None]
+    assert int(row["reached"]) == len(reached) and int(row["n_seeds"]) == 2
+    assert float(row["steps_to_threshold"]) == pytest.approx(np.mean(reached))
+    last = [seed[-1][1] for seed in per_seed]
+    half = 12.706 * np.std(last, ddof=1) / np.sqrt(2)  # t_{0.975, 1}
+    assert float(row["last_return"]) == pytest.approx(np.mean(last))
+    assert float(row["last_return_ci_high"]) == pytest.approx(np.mean(last) + half)
+    assert float(row["n_basis"]) == 16.0
+    with open(folder / "greedy_curves.csv", newline="") as fh:
+        curve = list(csv.DictReader(fh))
+    assert [int(r["timesteps"]) for r in curve] == [t for t, _ in per_seed[0]]
+    assert float(curve[0]["mean_reward"]) == pytest.approx((per_seed[0][0][1] + per_seed[1][0][1]) / 2)
+    for name in ("thresholds.md", "greedy_curves.png", "basis_curves.png", "thresholds_runs.csv"):
+        assert (folder / name).is_file()
+    assert f"| {len(reached)} of 2 |" in (folder / "thresholds.md").read_text()

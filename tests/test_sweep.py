@@ -287,6 +287,12 @@ def write_sweep(tmp_path: Path, data: dict[str, Any]) -> str:
         ({"configs": ["ball_eq"], "seeds": [0, 0]}, "seeds", "distinct"),
         ({"configs": ["ball_eq"], "envs": ["eqsb3/NoSuchEnv-v0"]}, "env.id", "registered Gymnasium"),
         ({"env": {"id": "eqsb3/BallChase-v0"}}, "env", "looks like a training config"),
+        ({"configs": ["ball_eq"], "report": {"threshold": {}}}, "report.threshold", "thresholds"),
+        (
+            {"configs": ["ball_eq"], "report": {"thresholds": {"CartPole-v1": "hi"}}},
+            "report.thresholds.CartPole-v1",
+            "number",
+        ),
     ],
 )
 def test_config_errors_are_one_line_before_anything_runs(
