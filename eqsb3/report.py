@@ -390,6 +390,54 @@ def report_sweep(
     return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures), extra)
 
 
+# ----------------------------------------------------------------------------- tables of stats rows
+def stats_of(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
+    """``key`` and :func:`stats_row` of every metric of per-seed rows."""
+    out: dict[str, Any] = {**key, "n_seeds": len(rows)}
+    for name in rows[0] if rows else ():
+        out.update(stats_row(name, [r[name] for r in rows]))
+    return out
+
+
+def rows_series(
+    rows: list[dict[str, Any]],
+    group: str,
+    metric: str,
+    x: str,
+    scale: float = 1.0,
+    label: str | None = None,
+    color: Any = None,
+    marker: str | None = "o",
+    **where: Any,
+) -> Series:
+    """A group's curve of a metric against ``x``, from rows of :func:`stats_of` (with ``where``)."""
+    sel = [r for r in rows if r["group"] == group and all(r[k] == v for k, v in where.items())]
+    xs, mean, high = (np.array([r[k] for r in sel], float) for k in (x, metric, f"{metric}_ci_high"))
+    label = label or f"{group} (n={max((r['n_seeds'] for r in sel), default=0)})"
+    return Series(label, xs, mean * scale, (high - mean) * scale, color, marker)
+
+
+def pick(rows: Sequence[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
+    """The first row with these values."""
+    return next((r for r in rows if all(r.get(k) == v for k, v in where.items())), None)
+
+
+def fmt_ci(
+    row: dict[str, Any] | None,
+    metric: str,
+    digits: int = 1,
+    scale: float = 1.0,
+    bounds: tuple[float, float] = (-math.inf, math.inf),
+    missing: str = "-",
+) -> str:
+    """``mean [low, high]`` of a row of :func:`stats_row` columns, the interval clipped to ``bounds``."""
+    if row is None or math.isnan(row.get(metric, math.nan)):
+        return missing
+    lo, hi = max(row[f"{metric}_ci_low"], bounds[0]) * scale, min(row[f"{metric}_ci_high"], bounds[1]) * scale
+    text = f"{row[metric] * scale:.{digits}f}"
+    return text + ("" if math.isclose(lo, hi) else f" [{lo:.{digits}f}, {hi:.{digits}f}]")
+
+
 # ----------------------------------------------------------------------------- thresholds
 @dataclass
 class ReportConfig:
@@ -545,22 +593,6 @@ def metric_range(metric: str, limit: float) -> tuple[float, float]:
     return (0.0, 1.0) if metric in ("success_rate", "save_rate", "between_fraction") else (0.0, float(limit))
 
 
-def fmt_ci(
-    row: dict[str, Any] | None,
-    metric: str,
-    digits: int = 1,
-    scale: float = 1.0,
-    bounds: tuple[float, float] = (-math.inf, math.inf),
-    missing: str = "-",
-) -> str:
-    """``mean [low, high]`` of a row of :func:`stats_row` columns, the interval clipped to ``bounds``."""
-    if row is None or math.isnan(row.get(metric, math.nan)):
-        return missing
-    lo, hi = max(row[f"{metric}_ci_low"], bounds[0]) * scale, min(row[f"{metric}_ci_high"], bounds[1]) * scale
-    text = f"{row[metric] * scale:.{digits}f}"
-    return text + ("" if math.isclose(lo, hi) else f" [{lo:.{digits}f}, {hi:.{digits}f}]")
-
-
 def read_basis(run_dir: Path) -> dict[int, int]:
     """``eq/n_basis`` after each trial, from ``progress.csv`` (a row per episode with ``log_interval: 1``)."""
     rows = [r for r in read_csv(run_dir / "progress.csv") if r.get("time/episodes") and r.get("eq/n_basis")]
@@ -599,37 +631,6 @@ class PaperGroup:
             return len(kw["centers"])
         d = len(self.policies[0].mu_np[0]) if self.policies else 1
         return int(np.prod(kw.get("grid") or [DEFAULT_CELLS_PER_AXIS] * d))
-
-
-def stats_of(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
-    """``key`` and :func:`stats_row` of every metric of per-seed rows."""
-    out: dict[str, Any] = {**key, "n_seeds": len(rows)}
-    for name in rows[0] if rows else ():
-        out.update(stats_row(name, [r[name] for r in rows]))
-    return out
-
-
-def rows_series(
-    rows: list[dict[str, Any]],
-    group: str,
-    metric: str,
-    x: str,
-    scale: float = 1.0,
-    label: str | None = None,
-    color: Any = None,
-    marker: str | None = "o",
-    **where: Any,
-) -> Series:
-    """A group's curve of a metric against ``x``, from rows of :func:`stats_of` (with ``where``)."""
-    sel = [r for r in rows if r["group"] == group and all(r[k] == v for k, v in where.items())]
-    xs, mean, high = (np.array([r[k] for r in sel], float) for k in (x, metric, f"{metric}_ci_high"))
-    label = label or f"{group} (n={max((r['n_seeds'] for r in sel), default=0)})"
-    return Series(label, xs, mean * scale, (high - mean) * scale, color, marker)
-
-
-def pick(rows: Sequence[dict[str, Any]], **where: Any) -> dict[str, Any] | None:
-    """The first row with these values."""
-    return next((r for r in rows if all(r.get(k) == v for k, v in where.items())), None)
 
 
 @dataclass
