@@ -73,8 +73,8 @@ class StopTrainingOnMaxTrials(TrialCounterMixin, StopTrainingOnMaxEpisodes):
 
 
 class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
-    """SB3's :class:`CheckpointCallback` (without VecNormalize statistics), also saving EQ's
-    ``unification`` state and, last, ``<prefix>_<N>_steps.json`` (timesteps, trials):
+    """SB3's :class:`CheckpointCallback`, also saving EQ's ``unification`` state, the VecNormalize
+    statistics (as SB3's ``save_vecnormalize``) and, last, ``<prefix>_<N>_steps.json`` (timesteps, trials):
     the checkpoint is complete. It falls due every ``save_freq`` env steps (over ``n_envs``) and
     is written at the next rollout start, once every step it counts has been learned from (SB3's
     saves in ``on_step``, before the step is stored: a resume would lose it).
@@ -115,6 +115,8 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
                 self.model.save_replay_buffer(self._checkpoint_path("replay_buffer_", extension="pkl"))  # type: ignore[attr-defined]
             if self.unification is not None:
                 self.unification.save(self._checkpoint_path("unification_", "npz"))  # type: ignore[attr-defined]
+            if (vec_normalize := self.model.get_vec_normalize_env()) is not None:
+                vec_normalize.save(self._checkpoint_path("vecnormalize_", extension="pkl"))
             done = {"timesteps": self.num_timesteps, "trials": self.n_trials}
             write_json_atomic(Path(self._checkpoint_path(extension="json")), done)
 

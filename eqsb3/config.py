@@ -9,6 +9,7 @@ one line, ``<key>: expected ..., found ...``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import importlib
 import importlib.resources
@@ -57,6 +58,7 @@ RESERVED_ALGO_KWARGS: dict[str, str] = {
 }
 VARIADIC = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
 DEFAULT_CONFIG = "ball_eq"
+SCHEDULE_KWARGS = ("learning_rate", "clip_range", "clip_range_vf")  # RL Zoo's "lin_<x>" strings
 
 
 # ----------------------------------------------------------------------------- schema
@@ -68,6 +70,9 @@ class EnvConfig:
     kwargs: dict[str, Any] = field(default_factory=dict)  #: keyword arguments of ``gymnasium.make``
     n_envs: int = 1  #: training envs
     vec_env: Literal["dummy", "subproc"] = "dummy"  #: DummyVecEnv or SubprocVecEnv
+    #: RL Zoo's ``normalize``: a VecNormalize, ``true`` for its defaults or a mapping of its kwargs
+    #: (gamma: ``algo.kwargs.gamma``); its statistics are saved, evaluated with and resumed
+    normalize: bool | dict[str, Any] = False
 
 
 @dataclass
@@ -78,7 +83,8 @@ class AlgoConfig:
     name: str = "eq"
     #: a policy alias of the algorithm or ``module:Class``; None: RBFPolicy for EQ, MlpPolicy otherwise
     policy: str | None = None
-    kwargs: dict[str, Any] = field(default_factory=dict)  #: the algorithm's constructor kwargs
+    #: the algorithm's constructor kwargs (learning_rate, clip_range: also RL Zoo's "lin_<x>")
+    kwargs: dict[str, Any] = field(default_factory=dict)
     policy_kwargs: dict[str, Any] = field(default_factory=dict)  #: the policy's constructor kwargs
     device: str = "cpu"  #: torch device (the policies are tiny: cpu is the fast choice)
 
@@ -311,6 +317,16 @@ def resolve_resume(path: str) -> Path:
     raise ConfigError("resume", f"expected a model .zip or a run folder with one, found {path!r}")
 
 
+def sidecar(checkpoint: Path, kind: str, extension: str) -> Path:
+    """``<prefix>_<kind><N>_steps.<ext>`` beside a ``<prefix>_<N>_steps.zip`` checkpoint (SB3's
+    names), or ``<kind>.<ext>`` beside a run's ``model.zip``."""
+    stem = checkpoint.stem
+    if stem.endswith("_steps") and "_" in stem[: -len("_steps")]:
+        prefix, steps = stem[: -len("_steps")].rsplit("_", 1)
+        return checkpoint.with_name(f"{prefix}_{kind}{steps}_steps.{extension}")
+    return checkpoint.with_name(f"{kind.rstrip('_')}.{extension}")
+
+
 def _steps_of(name: str) -> int:
     """The step count in a checkpoint name ``<prefix>_<N>_steps.zip`` (-1 if none)."""
     try:
@@ -380,6 +396,35 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
     raise ConfigError("algo.policy", f"{expected}, found {name!r}")
 
 
+def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
+    """The training VecNormalize's kwargs of ``env.normalize`` (None: off), with RL Zoo's gamma."""
+    normalize = config.env.normalize
+    if normalize is False:
+        return None
+    gamma = {"gamma": config.algo.kwargs["gamma"]} if "gamma" in config.algo.kwargs else {}
+    return gamma | (normalize if isinstance(normalize, dict) else {})
+
+
+def algo_kwargs(config: Config) -> dict[str, Any]:
+    """A copy of ``algo.kwargs`` with RL Zoo's ``lin_<x>`` schedule strings as SB3 schedules
+    from x down to 0 (raises :class:`ConfigError` on another string)."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    kwargs = copy.deepcopy(config.algo.kwargs)
+    for key in SCHEDULE_KWARGS:
+        if isinstance(kwargs.get(key), str):
+            kind, _, start = kwargs[key].partition("_")
+            try:
+                assert kind == "lin"
+                kwargs[key] = LinearSchedule(float(start), 0.0, 1.0)
+            except (AssertionError, ValueError):
+                found = f"found {kwargs[key]!r}"
+                raise ConfigError(
+                    f"algo.kwargs.{key}", f"expected a number or lin_<number>, {found}"
+                ) from None
+    return kwargs
+
+
 def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[str]) -> None:
     """Check keyword names against a class's constructor, following ``**kwargs`` up its bases
     (raises :class:`ConfigError` on a name the constructor does not take)."""
@@ -406,6 +451,7 @@ def check_config(config: Config) -> Config:
     """
     import gymnasium as gym
     from gymnasium.envs.registration import registry
+    from stable_baselines3.common.vec_env import VecNormalize
 
     import eqsb3  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)
     from eqsb3.eq import EQ
@@ -441,7 +487,12 @@ def check_config(config: Config) -> Config:
         if name in RESERVED_ALGO_KWARGS:
             expected = f"expected it in {RESERVED_ALGO_KWARGS[name]} (the trainer sets it)"
             raise ConfigError(f"algo.kwargs.{name}", f"{expected}, found it here")
-    _check_kwargs("algo.kwargs", algo_cls, config.algo.kwargs, skip=())
+    _check_kwargs("algo.kwargs", algo_cls, algo_kwargs(config), skip=())
+    if (normalize := vec_normalize_kwargs(config)) is not None:
+        _check_kwargs("env.normalize", VecNormalize, normalize, skip=("venv",))
+        if conditions:
+            found = "found robustness conditions (they evaluate without the statistics)"
+            raise ConfigError("callbacks.evaluation.conditions", f"expected none with env.normalize, {found}")
     if config.algo.policy is None:  # RBFPolicy if the algorithm has it
         config.algo.policy = "RBFPolicy" if "RBFPolicy" in algo_cls.policy_aliases else "MlpPolicy"
     policy_cls = resolve_policy(algo_cls, config.algo.policy)

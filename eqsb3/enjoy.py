@@ -25,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 from gymnasium.wrappers import RenderCollection
+from stable_baselines3.common.vec_env import VecNormalize
 
-from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm
+from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, sidecar, vec_normalize_kwargs
 from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate, make_eval_env
 from eqsb3.schema import cli_error, one_line
@@ -124,6 +125,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     wrapper = partial(RenderCollection, pop_frames=False, reset_clean=False) if args.video else None
     env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
+    if vec_normalize_kwargs(config) is not None:  # the run's statistics, frozen (as RL Zoo's enjoy)
+        stats = sidecar(model_path, "vecnormalize_", "pkl")
+        try:
+            env = VecNormalize.load(str(stats), env)
+        except LOAD_ERRORS as exc:
+            env.close()
+            found = f"found {stats}: {one_line(exc)}"
+            print(f"{PROG}: error: --model: expected its VecNormalize statistics, {found}", file=sys.stderr)
+            return 2
+        env.training = env.norm_reward = False
     rule = "greedy" if args.deterministic else "stochastic"
     try:
         result = evaluate(model, env, n_episodes=args.episodes, rule=rule, seed=args.seed)

@@ -36,7 +36,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from eqsb3.callbacks import (
     RobustnessCallback,
@@ -51,12 +51,15 @@ from eqsb3.callbacks import (
 from eqsb3.config import (
     Config,
     ConfigError,
+    algo_kwargs,
     check_config,
     dump_config,
     load_config,
     packaged_configs,
     resolve_algorithm,
     resolve_resume,
+    sidecar,
+    vec_normalize_kwargs,
 )
 from eqsb3.evaluation import EvaluationResult, make_eval_env, time_limit_of
 from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
@@ -113,10 +116,11 @@ def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
     return True
 
 
-def make_env(config: Config, seed: int) -> VecEnv:
-    """The training env: SB3's ``make_vec_env`` (Monitor-wrapped copies, seeded ``seed + i``)."""
+def make_env(config: Config, seed: int, checkpoint: Path | None = None) -> VecEnv:
+    """The training env: SB3's ``make_vec_env`` (Monitor-wrapped copies, seeded ``seed + i``), in
+    a VecNormalize with ``env.normalize`` (the statistics saved beside ``checkpoint``, if given)."""
     subproc = config.env.vec_env == "subproc"
-    return make_vec_env(
+    env = make_vec_env(
         config.env.id,
         n_envs=config.env.n_envs,
         seed=seed,
@@ -124,6 +128,17 @@ def make_env(config: Config, seed: int) -> VecEnv:
         vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv,
         wrapper_class=WorkerIgnoresSigint if subproc else None,
     )
+    if (normalize := vec_normalize_kwargs(config)) is None:
+        return env
+    if checkpoint is None:
+        return construct("env.normalize", "VecNormalize", VecNormalize, env, **normalize)
+    stats = sidecar(checkpoint, "vecnormalize_", "pkl")
+    try:
+        return VecNormalize.load(str(stats), env)
+    except LOAD_ERRORS as exc:
+        _close(env)
+        expected = "expected the VecNormalize statistics of the checkpoint (env.normalize)"
+        raise ConfigError("resume", f"{expected}, found {stats}: {one_line(exc)}") from None
 
 
 class WorkerIgnoresSigint(gym.Wrapper):
@@ -163,16 +178,6 @@ def resume_seed(seed: int, num_timesteps: int) -> int:
     return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0])
 
 
-def _sidecar(checkpoint: Path, kind: str, extension: str) -> Path:
-    """``<prefix>_<kind><N>_steps.<ext>`` beside a ``<prefix>_<N>_steps.zip`` checkpoint, or
-    ``<kind>.<ext>`` beside a run's ``model.zip``."""
-    stem = checkpoint.stem
-    if stem.endswith("_steps") and "_" in stem[: -len("_steps")]:
-        prefix, steps = stem[: -len("_steps")].rsplit("_", 1)
-        return checkpoint.with_name(f"{prefix}_{kind}{steps}_steps.{extension}")
-    return checkpoint.with_name(f"{kind.rstrip('_')}.{extension}")
-
-
 def _save_atomic(save: Callable[[Path], Any], path: Path) -> None:
     """``save`` to a temporary file renamed over ``path``."""
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
@@ -194,7 +199,7 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
     if config.resume is None:
         kwargs = {"seed": seed, "verbose": config.logging.verbose, "device": config.algo.device}
         kwargs |= {"policy_kwargs": copy.deepcopy(config.algo.policy_kwargs) or None}
-        kwargs |= copy.deepcopy(config.algo.kwargs)
+        kwargs |= algo_kwargs(config)
         return construct("algo", algo_cls.__name__, algo_cls, config.algo.policy, env, **kwargs), 0
     checkpoint = resolve_resume(config.resume)
     trials = _trials_at(checkpoint)
@@ -208,7 +213,7 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
     # fresh draws (env placements, actions) seeded from (seed, steps done); this also seeds the
     # env's next reset, which the first learn() call makes
     model.set_random_seed(resume_seed(seed, model.num_timesteps))
-    buffer = _sidecar(checkpoint, "replay_buffer_", "pkl")
+    buffer = sidecar(checkpoint, "replay_buffer_", "pkl")
     if buffer.is_file() and hasattr(model, "load_replay_buffer"):
         model.load_replay_buffer(buffer)
     return model, trials
@@ -239,7 +244,7 @@ def build_callbacks(
             "callbacks.unification", "UnificationCallback", UnificationCallback, merge=uni.enabled, **kwargs
         )
         if checkpoint is not None:
-            state = _sidecar(checkpoint, "unification_", "npz")
+            state = sidecar(checkpoint, "unification_", "npz")
             if state.is_file():
                 try:
                     unification.load(state)
@@ -254,6 +259,8 @@ def build_callbacks(
     ev = config.callbacks.evaluation
     if ev.enabled:
         eval_env = make_eval_env(config.env.id, config.env.kwargs, n_envs=ev.n_envs, seed=ev.seed)
+        if (normalize := vec_normalize_kwargs(config)) is not None:  # synced before each evaluation
+            eval_env = VecNormalize(eval_env, **normalize | {"training": False, "norm_reward": False})
         common = {"rules": ev.rules, "seed": ev.seed}
         when = {"at_trials": ev.at_trials, "every_steps": ev.every_steps, "final": ev.final}
         csv = run_dir / "evaluations.csv"
@@ -307,7 +314,7 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         run_config.resume = str(Path(run_config.resume).resolve())
     checkpoint = resolve_resume(run_config.resume) if run_config.resume is not None else None
 
-    env = make_env(run_config, seed)
+    env = make_env(run_config, seed, checkpoint)
     try:
         model, initial_trials = build_model(run_config, env, seed)
     except BaseException:
@@ -396,6 +403,8 @@ def _finish(
     _save_atomic(model.save, run_dir / "model.zip")
     if "unification" in named:
         _save_atomic(named["unification"].save, run_dir / "unification.npz")
+    if (vec_normalize := model.get_vec_normalize_env()) is not None:
+        _save_atomic(vec_normalize.save, run_dir / "vecnormalize.pkl")
     final = {}
     for rule, r in result.evaluations.items():
         row = r.row(result.evaluated_after, evaluation.last_eval_timesteps)  # type: ignore[union-attr]
@@ -417,14 +426,14 @@ def summary(result: RunResult, config: Config) -> str:
     ]
     if result.evaluations:
         stochastic = "Boltzmann (eq. 27)" if result.n_basis is not None else "stochastic"
-        parts, n = [], next(iter(result.evaluations.values())).n_episodes
+        parts, first = [], next(iter(result.evaluations.values()))
+        goal = first.successes is not None  # else the env has no goal to count steps to
         for rule, r in result.evaluations.items():
-            success = "" if math.isnan(r.success_rate) else f", success {100 * r.success_rate:.0f}%"
-            parts.append(
-                f"{stochastic if rule == 'stochastic' else rule} {r.mean_steps_to_goal:.1f}{success}"
-            )
-        where = f"after {result.evaluated_after} trials, over {n} placements"
-        lines.append(f"  mean steps to the goal {where}: " + "; ".join(parts))
+            success = f", success {100 * r.success_rate:.0f}%" if goal else ""
+            value = r.mean_steps_to_goal if goal else r.mean_reward
+            parts.append(f"{stochastic if rule == 'stochastic' else rule} {value:.1f}{success}")
+        where = f"after {result.evaluated_after} trials, over {first.n_episodes} placements"
+        lines.append(f"  {'mean steps to the goal' if goal else 'mean return'} {where}: " + "; ".join(parts))
     if result.n_basis is not None:
         lines.append(f"  basis functions: {result.n_basis}")
     return "\n".join(lines)

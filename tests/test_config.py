@@ -13,6 +13,7 @@ from conftest import REPO, run_cli, run_dirs, sets
 from eqsb3.config import (
     Config,
     ConfigError,
+    algo_kwargs,
     apply_overrides,
     check_config,
     dump_config,
@@ -21,6 +22,7 @@ from eqsb3.config import (
     load_config,
     packaged_configs,
     resolve_algorithm,
+    vec_normalize_kwargs,
 )
 
 SHIPPED = (
@@ -32,6 +34,11 @@ SHIPPED = (
     "goalie_eq_paper",
     "goalie_qlearning",
     "goalie_dqn",
+    *(
+        f"{task}_{algo}"
+        for task in ("mountaincar", "cartpole", "acrobot")
+        for algo in ("dqn", "qrdqn", "ppo")
+    ),
 )
 
 
@@ -321,6 +328,27 @@ def test_unification_needs_eq_with_gaussians() -> None:
     )
 
 
+def test_zoo_normalize_and_schedules() -> None:
+    config = check_config(load_config("mountaincar_ppo"))
+    assert vec_normalize_kwargs(config) == {"gamma": 0.99}  # VecNormalize's defaults, the algorithm's gamma
+    config = load_config(
+        "mountaincar_ppo", overrides=["env.normalize={norm_reward: false}", "algo.kwargs={}"]
+    )
+    assert vec_normalize_kwargs(config) == {"norm_reward": False}
+    assert vec_normalize_kwargs(load_config("cartpole_ppo")) is None
+    text = error_of(load_config, "mountaincar_ppo", overrides=["env.normalize=always"])
+    assert text.startswith("env.normalize: expected true/false or a mapping, found 'always'")
+    conditions = "callbacks.evaluation.conditions={heavy: {goal_velocity: 0.1}}"
+    text = error_of(check_config, load_config("mountaincar_ppo", overrides=[conditions]))
+    assert text.startswith("callbacks.evaluation.conditions: expected none with env.normalize")
+    kwargs = algo_kwargs(load_config("cartpole_ppo"))  # the Zoo's lin_0.001: 0.001 x progress remaining
+    assert [kwargs["learning_rate"](p) for p in (1.0, 0.25, 0.0)] == pytest.approx([0.001, 0.00025, 0.0])
+    assert kwargs["clip_range"](0.5) == pytest.approx(0.1)
+    assert (
+        load_config("cartpole_ppo").algo.kwargs["learning_rate"] == "lin_0.001"
+    )  # the config keeps the text
+
+
 def test_resume_path_must_exist(tmp_path: Path) -> None:
     text = error_of(check_config, load_config("ball_eq", resume=str(tmp_path / "none.zip")))
     assert text.startswith("resume: expected a model .zip or a run folder")
@@ -350,6 +378,14 @@ CLI_ERRORS = {
     "rejected by the constructor": (
         ["--config", "ball_eq", *sets("algo.kwargs.temperature=-1")],
         "algo: expected values EQ accepts, found an error: temperature must be > 0",
+    ),
+    "typo in env.normalize": (
+        ["--config", "mountaincar_ppo", *sets("env.normalize={norm_ob: false}")],
+        "env.normalize.norm_ob: expected an argument of VecNormalize (did you mean 'norm_obs'?)",
+    ),
+    "not a schedule": (
+        ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=cos_0.2")],
+        "algo.kwargs.clip_range: expected a number or lin_<number>, found 'cos_0.2'",
     ),
     "rejected by a callback": (
         ["--config", "ball_eq", *sets("callbacks.unification.temperature=-1")],

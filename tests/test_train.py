@@ -393,3 +393,112 @@ def test_ctrl_c_to_the_process_group_with_subprocess_envs(tmp_path: Path) -> Non
     assert status["status"] == "interrupted" and status["timesteps"] > 0
     model = resolve_algorithm("eq").load(run_dir / "model.zip")
     assert model.num_timesteps == status["timesteps"]
+
+
+# ----------------------------------------------------------------------------- VecNormalize (env.normalize)
+NORMALIZED = (  # RL Zoo's PPO on MountainCar (normalize: true), 4 rollouts of 16 x 16 steps
+    "budget.n_timesteps=1024",
+    "callbacks.checkpoint.save_freq=512",
+    "callbacks.evaluation.every_steps=null",  # only the final evaluation
+    "callbacks.evaluation.n_episodes=2",
+    "callbacks.evaluation.n_envs=1",
+    "logging.progress_bar=false",
+    "logging.tensorboard=false",
+)
+
+
+def spy_on_predict(monkeypatch: pytest.MonkeyPatch) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Record (observation, action) of every ``PPO.predict`` call (evaluation's only: PPO's
+    rollouts call the policy itself)."""
+    from stable_baselines3 import PPO
+
+    calls: list[tuple[np.ndarray, np.ndarray]] = []
+    predict = PPO.predict
+
+    def spy(self, observation, *args, **kwargs):  # type: ignore[no-untyped-def]
+        action, state = predict(self, observation, *args, **kwargs)
+        calls.append((np.array(observation), np.array(action)))
+        return action, state
+
+    monkeypatch.setattr(PPO, "predict", spy)
+    return calls
+
+
+def replay_normalized(calls: list[tuple[np.ndarray, np.ndarray]], seed: int, stats_path: Path) -> np.ndarray:
+    """The observations a frozen VecNormalize with the saved statistics should show along the
+    recorded actions, by hand: ``clip((obs - mean) / sqrt(var + eps), -10, 10)`` of MountainCar's
+    own observations (reset with ``seed``, then unseeded resets as a VecEnv's)."""
+    import pickle
+
+    import gymnasium as gym
+
+    with stats_path.open("rb") as fh:
+        stats = pickle.load(fh)
+    env = gym.make("MountainCar-v0")
+    raw, _ = env.reset(seed=seed)
+    expected = []
+    for _, action in calls:
+        expected.append(raw)
+        raw, _, terminated, truncated, _ = env.step(int(action[0]))
+        if terminated or truncated:
+            raw, _ = env.reset()
+    normalized = (np.array(expected) - stats.obs_rms.mean) / np.sqrt(stats.obs_rms.var + 1e-8)
+    return np.clip(normalized, -10.0, 10.0)
+
+
+def test_vecnormalize_is_saved_evaluated_with_resumed_and_enjoyed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import pickle
+
+    from eqsb3 import enjoy, train
+
+    calls = spy_on_predict(monkeypatch)
+    assert (
+        train.main(["--config", "mountaincar_ppo", "--log-dir", str(tmp_path / "a"), *sets(*NORMALIZED)]) == 0
+    )
+    (run_dir,) = run_dirs(tmp_path / "a")
+    status = json.loads((run_dir / "status.json").read_text())
+
+    def count(path: Path) -> float:
+        with path.open("rb") as fh:
+            return float(pickle.load(fh).obs_rms.count)
+
+    # the training statistics: every observation of 16 envs (first reset + one per step) and SB3's 1e-4
+    assert count(run_dir / "vecnormalize.pkl") == pytest.approx(1e-4 + 16 + 1024)
+    checkpoints = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"))
+    assert [c.name for c in checkpoints] == ["model_512_steps.zip"]  # the next is due at a rollout start
+    assert count(run_dir / "checkpoints" / "model_vecnormalize_512_steps.pkl") == pytest.approx(
+        1e-4 + 16 + 512
+    )
+
+    # the final evaluation saw the observations normalized with those statistics, frozen
+    expected = replay_normalized(calls, 50000, run_dir / "vecnormalize.pkl")
+    np.testing.assert_allclose(np.concatenate([obs for obs, _ in calls]), expected, rtol=1e-5, atol=1e-5)
+    assert status["final_evaluation"]["greedy"]["mean_reward"] == -len(calls) / 2  # raw rewards: -1 a step
+    assert "mean return after" in capsys.readouterr().out  # MountainCar has no is_success
+
+    # resume: the checkpoint's statistics continue (a fresh VecNormalize would count 16 + 512 + 1e-4)
+    calls.clear()
+    resume = [
+        "--resume",
+        str(run_dir / "checkpoints" / "model_512_steps.zip"),
+        "--log-dir",
+        str(tmp_path / "b"),
+    ]
+    assert train.main([*resume, *sets("budget.n_timesteps=1024")]) == 0
+    (resumed,) = run_dirs(tmp_path / "b")
+    assert count(resumed / "vecnormalize.pkl") == pytest.approx(1e-4 + 16 + 512 + 16 + 512)
+
+    # enjoy: the statistics beside the model file (here a checkpoint's), frozen
+    calls.clear()
+    model = str(run_dir / "checkpoints" / "model_512_steps.zip")
+    assert enjoy.main(["--run", str(run_dir), "--model", model, "--episodes", "1", "--seed", "7"]) == 0
+    expected = replay_normalized(calls, 7, run_dir / "checkpoints" / "model_vecnormalize_512_steps.pkl")
+    np.testing.assert_allclose(np.concatenate([obs for obs, _ in calls]), expected, rtol=1e-5, atol=1e-5)
+    (run_dir / "checkpoints" / "model_vecnormalize_512_steps.pkl").unlink()
+    assert enjoy.main(["--run", str(run_dir), "--model", model]) == 2
+    assert "--model: expected its VecNormalize statistics" in capsys.readouterr().err
+    assert train.main(["--resume", model, "--log-dir", str(tmp_path / "c")]) == 2
+    assert "resume: expected the VecNormalize statistics of the checkpoint" in capsys.readouterr().err
+    assert run_dirs(tmp_path / "c") == []
