@@ -16,7 +16,9 @@ then the Cornish-Fisher expansion (within 1e-4), not SciPy (40 MB).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import importlib
 import json
 import math
 import os
@@ -24,7 +26,7 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -32,13 +34,10 @@ from typing import Any
 
 import numpy as np
 
-import eqsb3_envs.ball
-import eqsb3_envs.goalie
 from eqsb3 import schema
 from eqsb3.evaluation import FunctionPolicy, evaluate_conditions, read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.policies import DEFAULT_CELLS_PER_AXIS
-from eqsb3_envs import scripted
 
 PROG = "eqsb3.report"
 # Student's t quantile t_{0.975, df} for df = 1..30.
@@ -383,10 +382,8 @@ def report_sweep(
     md = out / "final_metrics.md"
     write_text_atomic(md, f"# {root.resolve().name}: final metrics\n\n" + markdown_table(rows, failures))
     write_csv(out / "final_metrics.csv", rows, TABLE_FIELDS)
-    spec = report_config(
-        schema.read_yaml(root / "sweep.yaml").get("report") if (root / "sweep.yaml").is_file() else None
-    )
-    extra = report_thresholds(runs, spec.thresholds, out, root.resolve().name) if spec.thresholds else []
+    spec = folder_report(root)
+    extra = report_thresholds(runs, spec, out, root.resolve().name) if spec.thresholds else []
     return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures), extra)
 
 
@@ -444,6 +441,9 @@ class ReportConfig:
     """The ``report:`` section of a sweep config (configs/README.md, "Sweep configs")."""
 
     thresholds: dict[str, float] = field(default_factory=dict)  # env id -> greedy mean return to reach
+    labels: dict[str, str] = field(default_factory=dict)  # group -> display name (figures, paper tables)
+    colors: dict[str, str] = field(default_factory=dict)  # group -> matplotlib colour
+    paper: PaperTask | None = None  # the paper's report of this sweep (python -m eqsb3.report --paper)
 
 
 def report_config(data: Any) -> ReportConfig:
@@ -471,13 +471,11 @@ def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]],
     return greedy, out | {"wall_time_s": wall}
 
 
-def report_thresholds(
-    runs: Sequence[RunInfo], thresholds: dict[str, float], out: Path, title: str
-) -> list[Path]:
+def report_thresholds(runs: Sequence[RunInfo], spec: ReportConfig, out: Path, title: str) -> list[Path]:
     """Per group: ``thresholds.md`` / ``.csv`` (:func:`threshold_run` over seeds: mean and 95% interval;
     steps to the threshold over the seeds that reached it), the greedy return against env steps
     (``greedy_curves.png`` / ``.csv``, a panel per env) and EQ's basis count (``basis_curves.png``)."""
-    table, curves, per_run, panels, basis = [], [], [], [], []
+    table, curves, per_run, panels, basis, thresholds = [], [], [], [], [], spec.thresholds
     for group, members in by_group(runs).items():
         env = str(members[0].status.get("env"))
         head = {"group": group, "algo": members[0].status.get("algo"), "env": env}
@@ -494,10 +492,14 @@ def report_thresholds(
     for env in dict.fromkeys(r["env"] for r in table):
         groups = [r["group"] for r in table if r["env"] == env]
         refs = [(thresholds[env], f"threshold {thresholds[env]:g}", "--")] if env in thresholds else []
-        series = [rows_series(curves, g, "mean_reward", "timesteps") for g in groups]
+        series = [
+            rows_series(curves, g, "mean_reward", "timesteps", color=spec.colors.get(g)) for g in groups
+        ]
         panels.append(Panel(env, "env steps", "greedy mean return", series, refs, (None, None)))
         counts = [(g, *training_curve([r for r in runs if r.group == g], "eq/n_basis")) for g in groups]
-        series = [Series(f"{g} (n={n})", x, m, h, marker=None) for g, x, m, h, n in counts if len(x)]
+        series = [
+            Series(f"{g} (n={n})", x, m, h, spec.colors.get(g), None) for g, x, m, h, n in counts if len(x)
+        ]
         basis += [Panel(env, "env steps", "basis functions", series)] if series else []
     body = []
     for r in table:
@@ -532,56 +534,50 @@ def emit(lines: list[str], output: Path | None) -> None:
 
 
 # ----------------------------------------------------------------------------- the paper
-@dataclass(frozen=True)
+@dataclass
 class PaperTask:
-    """What the paper's report knows of a task (by env id in :data:`PAPER_TASKS`); ``metrics`` are
-    ``(column, label, display scale)``, the headline first."""
+    """``report.paper`` of a paper sweep (``configs/paper_*.yaml``): what ``--paper`` shows of its task."""
 
-    name: str
-    title: str
-    scripted: Callable[[np.ndarray], int]
-    action_names: tuple[str, ...]
-    axis_labels: tuple[str, ...]
-    metrics: tuple[tuple[str, str, float], ...]
-    basis_points: tuple[int, ...]
-    paper_basis: dict[int, float]
+    name: str = "task"  # the prefix of its files
+    title: str = ""
+    scripted: str = ""  # "module:function", observation -> action: the reference policy
+    axis_labels: list[str] = field(default_factory=list)
+    metrics: list[list[Any]] = field(default_factory=list)  # [column, label, display scale], headline first
+    basis_points: list[int] = field(default_factory=list)  # the rows (trials) of the basis table
+    basis_paper: list[list[float]] = field(default_factory=list)  # [trials, count] read off the paper
+    basis_refs: list[list[Any]] = field(default_factory=list)  # [count, label]: lines of the basis figure
+    pattern: list[str] = field(default_factory=list)  # the paper's final greedy actions, by centre
+    marks: list[float] = field(default_factory=list)  # 1-d allocation figure: vertical lines at these x
+    xlim: list[float] | None = None  # 1-d allocation figure: its x range
+    headline: str = "mean_steps_to_goal"  # the evaluations.csv column that picks a representative seed
 
 
-PAPER_TASKS: dict[str, PaperTask] = {
-    "eqsb3/BallChase-v0": PaperTask(
-        "ball", "Ball task (section 3)", scripted.ball_scripted_policy, eqsb3_envs.ball.ACTION_NAMES,
-        ("ball's image position obs[0]", "distance cue obs[1]"),
-        (("steps", "mean steps to get the ball", 1.0), ("success_rate", "success rate (%)", 100.0)),
-        (0, 50, 100, 200), {0: 16.0, 50: 4.2, 100: 2.8, 200: 2.5},
-    ),
-    "eqsb3/Goalie-v0": PaperTask(
-        "goalie", "Goalie task (section 4)", scripted.goalie_scripted_policy, eqsb3_envs.goalie.ACTION_NAMES,
-        ("ball-goal angle x (degrees)",),
-        (("save_rate", "save rate (%)", 100.0),
-         ("between_fraction", "time between ball and goal (% of steps)", 100.0),
-         ("saved_length", "length of saved shots (steps)", 1.0)),
-        (0, 50, 100, 200, 300), {},
-    ),
-}  # fmt: skip
-#: The paper's final goalie allocation (section 4.2), by angle.
-PAPER_GOALIE_PATTERN = ("left fast", "left slow", "right slow", "right fast")
-#: Display names and colours of the paper sweeps' entry labels.
-LABELS = {"qlearning": "Q-learning", "eq_paper": "EQ (paper)", "eq": "EQ (shipped config)", "dqn": "DQN"}
 RUN_KEYS = ("seed", "status", "trials")
-COLORS = {"qlearning": "tab:orange", "eq_paper": "tab:blue", "eq": "tab:green", "dqn": "tab:purple"}
+
+
+def folder_report(root: Path) -> ReportConfig:
+    """The ``report:`` section of a sweep folder's ``sweep.yaml``; in a folder written before
+    ``report:`` existed, that of the shipped sweep config of the folder's name (if any)."""
+    data = schema.read_yaml(root / "sweep.yaml") if (root / "sweep.yaml").is_file() else {}
+    if "report" not in data:
+        from eqsb3.config import find_config
+
+        with contextlib.suppress(schema.ConfigError):
+            data = schema.read_yaml(find_config(root.resolve().name))
+    return report_config(data.get("report"))
 
 
 def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, float]:
     """The metrics of one evaluation row.
 
-    Ball: ``steps`` (a miss counts as the time limit) and ``success_rate``. Goalie also:
-    ``save_rate`` (a success is a save: every default shot is on target), ``between_fraction``
-    (rewarded steps per step: the time between ball and goal, eq. 32) and ``saved_length``,
-    recovered exactly from ``mean_steps_to_goal = s * saved_length + (1 - s) * limit``.
+    Always ``steps`` (a miss counts as the time limit) and ``success_rate``. With a ``save_rate``
+    metric (the goalie) also: ``save_rate`` (a success is a save: every default shot is on target),
+    ``between_fraction`` (rewarded steps per step: the time between ball and goal, eq. 32) and
+    ``saved_length``, recovered exactly from ``mean_steps_to_goal = s * saved_length + (1 - s) * limit``.
     """
     s, steps = float(row["success_rate"]), float(row["mean_steps_to_goal"])
     out = {"steps": steps, "success_rate": s}
-    if task.name == "goalie":
+    if any(m[0] == "save_rate" for m in task.metrics):
         out["save_rate"] = s
         out["between_fraction"] = float(row["mean_reward"]) / float(row["mean_episode_length"])
         out["saved_length"] = (steps - (1.0 - s) * limit) / s if s > 0 else math.nan
@@ -607,19 +603,17 @@ def basis_at(per_trial: dict[int, int], trials: int, initial: int | None) -> flo
 
 @dataclass
 class PaperGroup:
-    """One entry of a paper sweep, read back: its label, completed runs, the first run's
-    config, each run's basis counts (:func:`read_basis`) and final policy (EQ only)."""
+    """One entry of a paper sweep, read back: its key, completed runs, the first run's config, its
+    display name and colour (``report.labels`` / ``colors``), each run's basis counts
+    (:func:`read_basis`) and final policy (EQ only)."""
 
     key: str
     runs: list[RunInfo]
     config: Any
+    label: str = ""
+    color: str | None = None
     basis: list[dict[int, int]] = field(default_factory=list)
     policies: list[Any] = field(default_factory=list)
-
-    @property
-    def label(self) -> str:
-        """The display name."""
-        return LABELS.get(self.key, self.key)
 
     @property
     def initial(self) -> int | None:
@@ -640,6 +634,7 @@ class PaperTables:
     task: PaperTask
     groups: list[PaperGroup]
     limit: int
+    actions: list[str]  # the env's metadata["action_names"]
     scripted: dict[str, dict[str, float]]
     failures: list[dict[str, Any]]
     curves: list[dict[str, Any]] = field(default_factory=list)
@@ -653,7 +648,7 @@ class PaperTables:
         :func:`eqsb3.evaluation.evaluate_conditions` with the runs' own evaluation settings.
 
         :raises FileNotFoundError: when it has no completed run
-        :raises ValueError: when its env is not one of the paper's tasks
+        :raises ValueError: when its sweep config has no ``report.paper``
         """
         import gymnasium as gym
 
@@ -662,25 +657,28 @@ class PaperTables:
         runs, failures = find_runs(folder)
         if not runs:
             raise FileNotFoundError(f"no completed run folder under {folder}")
-        found = by_group(runs).items()
+        spec = folder_report(Path(folder))
+        if spec.paper is None:
+            raise ValueError(f"{folder}: expected a paper sweep (with report.paper), found none")
+        task, found = spec.paper, by_group(runs).items()
         groups = [PaperGroup(k, v, load_config(str(v[0].run_dir / "config.yaml"))) for k, v in found]
         env_id = groups[0].config.env.id
-        if env_id not in PAPER_TASKS:
-            raise ValueError(f"{folder}: expected a sweep of {', '.join(PAPER_TASKS)}, found {env_id!r}")
-        task = PAPER_TASKS[env_id]
         for g in groups:
+            g.label, g.color = spec.labels.get(g.key, g.key), spec.colors.get(g.key)
             g.basis = [read_basis(run.run_dir) for run in g.runs]
             if g.config.algo.name == "eq":
                 algo = resolve_algorithm(g.config.algo.name)
                 g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
         kwargs, ev = groups[0].config.env.kwargs, groups[0].config.callbacks.evaluation
         env = gym.make(env_id, **kwargs)
-        limit = int(env.spec.max_episode_steps)  # type: ignore[union-attr]
+        limit, actions = int(env.spec.max_episode_steps), list(env.metadata["action_names"])  # type: ignore[union-attr]
         env.close()
+        module, name = task.scripted.split(":")
+        policy = FunctionPolicy(getattr(importlib.import_module(module), name))
         protocol = (ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs)
-        rows = evaluate_conditions(FunctionPolicy(task.scripted), env_id, kwargs, *protocol)
+        rows = evaluate_conditions(policy, env_id, kwargs, *protocol)
         measured = {r["condition"]: task_metrics(task, r, limit) for r in rows}
-        tables = cls(task, groups, limit, measured, failures)
+        tables = cls(task, groups, limit, actions, measured, failures)
         tables.compute()
         return tables
 
@@ -704,7 +702,7 @@ class PaperTables:
                     robust.setdefault((g.key, condition, rule), []).append(m | delta)
             for trials in range(max(max(b, default=0) for b in g.basis) + 1) if g.initial is not None else ():
                 values = [basis_at(b, trials, g.initial) for b in g.basis]
-                extra = {"min": min(values), "max": max(values), "paper": task.paper_basis.get(trials)}
+                extra = {"min": min(values), "max": max(values), "paper": self.paper_basis.get(trials)}
                 self.basis.append(
                     stats_of([{"n_basis": v} for v in values], group=g.key, trials=trials) | extra
                 )
@@ -716,7 +714,7 @@ class PaperTables:
                 )
                 for rank, m in enumerate(np.lexsort(mu.T[::-1])):
                     row = head | {"n_basis": policy.n_basis, "rank": rank}
-                    row["greedy_action"] = task.action_names[int(greedy[m])]
+                    row["greedy_action"] = self.actions[int(greedy[m])]
                     for i in range(mu.shape[1]):
                         row |= {f"center_{i}": float(mu[m, i]), f"sigma_{i}": float(sd[m, i])}
                     self.allocation.append(row)
@@ -733,14 +731,19 @@ class PaperTables:
         counts = [p.n_basis for p in g.policies]
         mode = max(set(counts), key=lambda v: (counts.count(v), -v))
         pool = [i for i, c in enumerate(counts) if c == mode]
-        key = "success_rate" if self.task.name == "goalie" else "mean_steps_to_goal"
+        key = self.task.headline
         values = [[r for r in g.runs[i].evaluations() if r["rule"] == "stochastic"][-1][key] for i in pool]
         return pool[int(np.argmin(np.abs(np.array(values) - np.median(values))))]
 
     def series(self, g: PaperGroup, metric: str, scale: float, **where: Any) -> Series:
         """A group's curve against trials: of a metric by a rule (``where``), else of the basis count."""
         rows, marker = (self.curves, "o") if where else (self.basis, None)
-        return rows_series(rows, g.key, metric, "trials", scale, g.label, COLORS.get(g.key), marker, **where)
+        return rows_series(rows, g.key, metric, "trials", scale, g.label, g.color, marker, **where)
+
+    @property
+    def paper_basis(self) -> dict[int, float]:
+        """The paper's basis counts by trials (``report.paper.basis_paper``)."""
+        return {int(t): float(c) for t, c in self.task.basis_paper}
 
     def figures(self, out: Path) -> list[Path]:
         """``<task>_curves.png``, ``<task>_basis.png``, ``<task>_allocation.png``."""
@@ -758,10 +761,10 @@ class PaperTables:
         title = f"{task.title}: mean over {n} seeds, 95% t-bands (clipped to the metric's range)"
         written = [plot_panels(panels, out / f"{task.name}_curves.png", title, 2)]
         series = [self.series(g, "n_basis", 1.0) for g in self.groups if g.initial is not None]
-        if task.paper_basis:
-            x, y = (np.array(v, float) for v in zip(*sorted(task.paper_basis.items()), strict=True))
+        if self.paper_basis:
+            x, y = (np.array(v, float) for v in zip(*sorted(self.paper_basis.items()), strict=True))
             series.append(Series("paper, Fig. 2", x, y, np.full(len(x), np.nan), "black", "X"))
-        refs = [(4.0, "paper, section 4.2: 4 functions at the end", "--")] if task.name == "goalie" else []
+        refs = [(float(count), str(label), "--") for count, label in task.basis_refs]
         ylim = (0, max((g.initial or 0) for g in self.groups) * 1.05)
         what = "basis functions (training acts by the Boltzmann rule)"
         panel = Panel(what, "trials", "count", series, refs, ylim)
@@ -776,17 +779,17 @@ class PaperTables:
         """The final allocation of a representative seed per EQ group (:mod:`eqsb3.basis_figure`)."""
         from eqsb3.basis_figure import plot_basis_allocation
 
-        task, one_d = self.task, self.task.name == "goalie"
+        task, one_d = self.task, len(self.task.axis_labels) == 1
         size = (7.0 * len(groups), 4.6 if one_d else 5.6)
         fig, axes = pyplot().subplots(1, len(groups), figsize=size, squeeze=False)
         for ax, g in zip(axes[0], groups, strict=True):
             i = self.representative(g)
             title = f"{g.label}, seed {g.runs[i].status.get('seed')}: {g.policies[i].n_basis} functions"
-            plot_basis_allocation(g.policies[i], ax, title, task.action_names, task.axis_labels)
-            if one_d:  # the reward band of eq. 32, and the angles where the ball is in the goal (eq. 31)
-                for edge in (160, 200):
-                    ax.axvline(edge, color="black", ls="--", lw=0.8)
-                ax.set_xlim(60, 300)
+            plot_basis_allocation(g.policies[i], ax, title, self.actions, task.axis_labels)
+            for edge in task.marks if one_d else ():
+                ax.axvline(edge, color="black", ls="--", lw=0.8)
+            if one_d and task.xlim:
+                ax.set_xlim(*task.xlim)
         fig.suptitle(f"{task.title}: final allocation of a representative seed (colour: greedy action)")
         fig.tight_layout()
         return save(fig, path)
@@ -816,7 +819,7 @@ class PaperTables:
                 body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
                 lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *md_table(["trials", *names], body)]
         groups = [g for g in groups if g.initial is not None]
-        paper = task.paper_basis
+        paper = self.paper_basis
         body = [
             [str(t), fmt(paper.get(t)), *cells(self.basis, "n_basis", 1, trials=t)] for t in task.basis_points
         ]
@@ -827,8 +830,8 @@ class PaperTables:
             rows = [r for r in self.allocation if r["group"] == g.key]
             patterns = [tuple(r["greedy_action"] for r in rows if r["seed"] == s) for s in seeds]
             text = f"- {g.label}: final counts {sorted(len(p) for p in patterns)}"
-            if task.name == "goalie":
-                four, found = ", ".join(PAPER_GOALIE_PATTERN), patterns.count(PAPER_GOALIE_PATTERN)
+            if task.pattern:
+                four, found = ", ".join(task.pattern), patterns.count(tuple(task.pattern))
                 text += f"; the paper's four ({four}) in {found} of {len(seeds)} seeds"
             # the three most common, ties: first seen first
             common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[:3]
@@ -859,7 +862,7 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
     :param info: the manifest (:func:`manifest`: command, commit, clean or not)
     :return: the files written
     :raises FileNotFoundError: when a folder has no completed run
-    :raises ValueError: when a folder's env is not one of the paper's tasks
+    :raises ValueError: when a folder's sweep config has no ``report.paper``
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -871,9 +874,10 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         f"{head}; `README.md` beside it says what is measured.",
         "",
     ]
-    written, robust, runs, scripted_rows, sweeps = [], [], [], [], []
+    written, robust, runs, scripted_rows, sweeps, read = [], [], [], [], [], []
     for folder in folders:
         tables = PaperTables.read(folder)
+        read.append(tables)
         task, failures = tables.task, tables.failures
         for name in ("curves", "basis", "allocation"):
             write_csv(out / f"{task.name}_{name}.csv", getattr(tables, name))
@@ -893,20 +897,21 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
     for name, rows in (("robustness", robust), ("scripted", scripted_rows), ("runs", runs)):
         write_csv(out / f"{name}.csv", rows)
         written.append(out / f"{name}.csv")
-    written.append(plot_robustness(robust, out / "robustness.png"))
+    written.append(plot_robustness(read, out / "robustness.png"))
     write_text_atomic(out / "tables.md", "\n".join(lines) + "\n")
     write_json_atomic(out / "manifest.json", {**info, "sweeps": sweeps})
     return [*written, out / "tables.md", out / "manifest.json"]
 
 
-def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
+def plot_robustness(read: list[PaperTables], path: Path) -> Path:
     """Bars of each task's headline metric per condition and group, one panel per rule, with
     95% whiskers clipped to the metric's range."""
-    tasks = [t for t in PAPER_TASKS.values() if any(r["task"] == t.name for r in rows)]
-    n = max(1, len(tasks))
+    read = [t for t in read if t.robustness]
+    n = max(1, len(read))
     fig, axes = pyplot().subplots(n, 2, figsize=(14, 4.2 * n), squeeze=False)
-    for ax_row, task in zip(axes, tasks, strict=False):
-        (metric, ylabel, scale), sel = task.metrics[0], [r for r in rows if r["task"] == task.name]
+    for ax_row, tables in zip(axes, read, strict=False):
+        task, sel, by_key = tables.task, tables.robustness, {g.key: g for g in tables.groups}
+        metric, ylabel, scale = task.metrics[0]
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
         for ax, rule in zip(ax_row, RULES, strict=True):
             for k, g in enumerate(groups):
@@ -918,7 +923,9 @@ def plot_robustness(rows: list[dict[str, Any]], path: Path) -> Path:
                     np.clip([r[f"{metric}_ci_{s}"] for _, r in pts], low, high) for s in ("low", "high")
                 )
                 err, x = np.clip([y - lo, hi - y], 0, None) * scale, [x for x, _ in pts]
-                ax.bar(x, y * scale, 0.8 / len(groups), yerr=err, color=COLORS.get(g), label=LABELS.get(g, g))
+                ax.bar(
+                    x, y * scale, 0.8 / len(groups), yerr=err, color=by_key[g].color, label=by_key[g].label
+                )
             ax.set_xticks(range(len(conditions)), conditions, fontsize=8, rotation=15)
             ax.set(ylabel=ylabel, title=f"{task.title}: {RULE_TITLES[rule]}")
             ax.grid(axis="y", alpha=0.3)

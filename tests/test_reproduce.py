@@ -15,7 +15,7 @@ import yaml
 from conftest import REPO, cli_env, run_cli
 
 from eqsb3.config import check_config, load_config
-from eqsb3.report import PAPER_TASKS, task_metrics
+from eqsb3.report import task_metrics
 
 TINY = (
     "env.kwargs.max_episode_steps=25",
@@ -82,11 +82,15 @@ def test_goalie_metrics_recover_the_saved_shot_length() -> None:
     # two saves of 10 and 20 steps, two goals; time limit 200; 6 rewarded steps in 25 per shot
     row = {"success_rate": 0.5, "mean_steps_to_goal": (10 + 20 + 200 + 200) / 4, "mean_reward": 6.0}
     row["mean_episode_length"] = (10 + 20 + 30 + 40) / 4
-    metrics = task_metrics(PAPER_TASKS["eqsb3/Goalie-v0"], row, 200)
+    from eqsb3.sweep import load_sweep
+
+    ball, goalie = (load_sweep(name).spec.report.paper for name in ("paper_ball", "paper_goalie"))
+    assert ball is not None and goalie is not None
+    metrics = task_metrics(goalie, row, 200)
     assert metrics["save_rate"] == 0.5
     assert metrics["saved_length"] == pytest.approx(15.0)
     assert metrics["between_fraction"] == pytest.approx(6.0 / 25.0)
-    assert set(task_metrics(PAPER_TASKS["eqsb3/BallChase-v0"], row, 200)) == {"steps", "success_rate"}
+    assert set(task_metrics(ball, row, 200)) == {"steps", "success_rate"}
 
 
 def test_a_dirty_checkout_is_refused_unless_forced(

@@ -30,3 +30,16 @@ set:                            # every cell: the paper's protocol
   callbacks.checkpoint.save_freq: 1000000  # the final model.zip is enough
   logging.log_interval: 1                  # eq/n_basis after every trial (progress.csv)
 plot: true
+report:                         # what python -m eqsb3.report --paper shows of this sweep
+  labels: {qlearning: Q-learning, eq_paper: EQ (paper), eq: EQ (shipped config), dqn: DQN}
+  colors: {qlearning: "tab:orange", eq_paper: "tab:blue", eq: "tab:green", dqn: "tab:purple"}
+  paper:
+    name: ball
+    title: Ball task (section 3)
+    scripted: "eqsb3_envs.scripted:ball_scripted_policy"    # the reference policy
+    axis_labels: ["ball's image position obs[0]", "distance cue obs[1]"]
+    metrics:                    # [column, label, display scale], the headline first
+      - [steps, mean steps to get the ball, 1.0]
+      - [success_rate, success rate (%), 100.0]
+    basis_points: [0, 50, 100, 200]
+    basis_paper: [[0, 16.0], [50, 4.2], [100, 2.8], [200, 2.5]]   # [trials, count]: the paper's Fig. 2

@@ -26,3 +26,21 @@ set:                            # every cell: the paper's protocol
   callbacks.checkpoint.save_freq: 1000000  # the final model.zip is enough
   logging.log_interval: 1                  # eq/n_basis after every trial (progress.csv)
 plot: true
+report:                         # what python -m eqsb3.report --paper shows of this sweep
+  labels: {qlearning: Q-learning, eq_paper: EQ (paper), eq: EQ (shipped config), dqn: DQN}
+  colors: {qlearning: "tab:orange", eq_paper: "tab:blue", eq: "tab:green", dqn: "tab:purple"}
+  paper:
+    name: goalie
+    title: Goalie task (section 4)
+    scripted: "eqsb3_envs.scripted:goalie_scripted_policy"  # the reference policy
+    axis_labels: [ball-goal angle x (degrees)]
+    metrics:                    # [column, label, display scale], the headline first
+      - [save_rate, save rate (%), 100.0]
+      - [between_fraction, time between ball and goal (% of steps), 100.0]
+      - [saved_length, length of saved shots (steps), 1.0]
+    basis_points: [0, 50, 100, 200, 300]
+    basis_refs: [[4.0, "paper, section 4.2: 4 functions at the end"]]
+    pattern: [left fast, left slow, right slow, right fast]   # the paper's final allocation, by angle
+    marks: [160, 200]           # the reward band of eq. 32 and where the ball is in the goal (eq. 31)
+    xlim: [60, 300]
+    headline: success_rate      # picks the representative seed of the allocation figure
