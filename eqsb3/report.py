@@ -456,18 +456,20 @@ def report_config(data: Any) -> ReportConfig:
 
 def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """A run's greedy evaluations, and: env steps to the first whose mean return reaches ``threshold``
-    (``None``: never), the last one's return, the final basis count, steps/s of training
-    (wall-clock less ``time/eval_time_s``), the wall-clock."""
-    rows = read_evaluations(run.run_dir / "evaluations.csv")
-    greedy = sorted((r for r in rows if r["rule"] == "greedy"), key=lambda r: r["timesteps"])
+    (``None``: never), the last one's return, the final basis count, env steps/s of training
+    (``status.json``'s steps over its wall-clock less ``time/eval_time_s``), the wall-clock."""
+    path, s = run.run_dir / "evaluations.csv", run.status
+    rows = [r for r in (read_evaluations(path) if path.is_file() else []) if r["rule"] == "greedy"]
+    greedy = sorted(rows, key=lambda r: r["timesteps"])
     progress = read_csv(run.run_dir / "progress.csv")
     evaluating = [float(r["time/eval_time_s"]) for r in progress if r.get("time/eval_time_s")]
-    s, wall = run.status, float(run.status.get("wall_time_s") or math.nan)
+    wall = float(s.get("wall_time_s") or math.nan)
+    training = wall - (evaluating[-1] if evaluating else 0.0)
     out = {
         "steps_to_threshold": next((r["timesteps"] for r in greedy if r["mean_reward"] >= threshold), None)
     }
     out |= {"last_return": greedy[-1]["mean_reward"] if greedy else None, "n_basis": s.get("n_basis")}
-    out["steps_per_s"] = (s.get("timesteps") or 0) / (wall - (evaluating[-1] if evaluating else 0.0))
+    out["steps_per_s"] = (s.get("timesteps") or 0) / training if training > 0 else math.nan
     return greedy, out | {"wall_time_s": wall}
 
 

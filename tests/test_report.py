@@ -164,6 +164,14 @@ def test_threshold_report_of_a_tiny_cartpole_sweep(tmp_path: Path) -> None:
     assert float(row["last_return"]) == pytest.approx(np.mean(last))
     assert float(row["last_return_ci_high"]) == pytest.approx(np.mean(last) + half)
     assert float(row["n_basis"]) == 16.0
+    speeds = []
+    for run_dir in sorted(folder.glob("eq/*_seed*")):
+        status = json.loads((run_dir / "status.json").read_text())
+        with open(run_dir / "progress.csv", newline="") as fh:
+            evaluating = [float(r["time/eval_time_s"]) for r in csv.DictReader(fh) if r["time/eval_time_s"]]
+        assert len(evaluating) == 3 and 0 < evaluating[-1] < status["wall_time_s"]  # one per evaluation
+        speeds.append(status["timesteps"] / (status["wall_time_s"] - evaluating[-1]))
+    assert float(row["steps_per_s"]) == pytest.approx(np.mean(speeds))
     with open(folder / "greedy_curves.csv", newline="") as fh:
         curve = list(csv.DictReader(fh))
     assert [int(r["timesteps"]) for r in curve] == [t for t, _ in per_seed[0]]
