@@ -21,6 +21,7 @@ import contextlib
 import copy
 import dataclasses
 import hashlib
+import importlib
 import itertools
 import json
 import multiprocessing
@@ -503,7 +504,7 @@ def check_backend(
     if address is not None and backend != "ray":
         raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
     if backend == "ray":
-        import_ray()
+        import_extra("ray")
 
 
 def add_backend_options(
@@ -527,21 +528,20 @@ def add_backend_options(
     add("--name", help="its folder's name (replaces the config's name)")
 
 
-def import_ray() -> Any:
-    """Import Ray, or raise :class:`ConfigError` (key ``--backend``) with the install hint."""
+def import_extra(module: str, what: str = "for --backend ray") -> Any:
+    """Import Ray or Optuna, or raise :class:`ConfigError` (key ``--backend``) with the install hint."""
     try:
-        import ray
+        return importlib.import_module(module)
     except ImportError:
-        message = f"expected Ray to be installed for --backend ray: {RAY_INSTALL_HINT}"
+        message = f"expected {module.capitalize()} to be installed {what}: {RAY_INSTALL_HINT}"
         raise ConfigError("--backend", message) from None
-    return ray
 
 
 @contextlib.contextmanager
 def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[Any]:
     """Ray for the duration: a running ``ray.init``, else a new local instance (``address`` ``None``,
     ``num_cpus`` CPUs) or the cluster at ``address`` (``auto``, ``HOST:PORT``), shut down after."""
-    ray = import_ray()
+    ray = import_extra("ray")
     if ray.is_initialized():
         yield ray
         return

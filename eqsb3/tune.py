@@ -30,11 +30,11 @@ from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import report_sweep
 from eqsb3.schema import ConfigError, cli_error
 from eqsb3.sweep import (
-    RAY_INSTALL_HINT,
     Job,
     Outcome,
     add_backend_options,
     check_backend,
+    import_extra,
     resolve_config,
     run_jobs,
 )
@@ -43,6 +43,7 @@ PROG = "eqsb3.tune"
 EXIT_ALL_FAILED, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
 TRIAL_FIELDS: tuple[str, ...] = ("trial", "status", "objective", "params", "per_seed", "run_dirs", "error")
 BACKENDS = ("ray", "local")
+TUNING = "for tuning"
 
 
 # ----------------------------------------------------------------------------- schema
@@ -281,20 +282,9 @@ def load_tune(
 
 
 # ----------------------------------------------------------------------------- search
-def import_optuna() -> Any:
-    """Import Optuna, or raise :class:`ConfigError` (key ``--backend``) with the install hint."""
-    try:
-        import optuna
-    except ImportError:
-        message = f"expected Optuna to be installed for tuning: {RAY_INSTALL_HINT}"
-        raise ConfigError("--backend", message) from None
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    return optuna
-
-
 def distributions(space: dict[str, ParamSpace]) -> dict[str, Any]:
     """The Optuna distributions of a search space."""
-    dist = import_optuna().distributions
+    dist = import_extra("optuna", TUNING).distributions
     out: dict[str, Any] = {}
     for key, p in space.items():
         if p.type == "categorical":
@@ -309,7 +299,8 @@ def search(
     plan: TunePlan, tune_dir: Path, backend: str, address: str | None, max_concurrent: int | None, say: Any
 ) -> tuple[list[dict[str, Any]], bool]:
     """Optuna's ask-and-tell (TPE, ``constant_liar``), the trials run on a backend of :mod:`eqsb3.sweep`."""
-    optuna = import_optuna()
+    optuna = import_extra("optuna", TUNING)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
     seed, startup = plan.spec.sampler.seed, plan.spec.sampler.n_startup_trials
     sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=startup, constant_liar=True)
     study = optuna.create_study(direction="minimize", sampler=sampler)
@@ -384,7 +375,7 @@ def run_tune(
         already holds a finished search
     """
     check_backend(backend, address, max_concurrent, choices=BACKENDS)
-    import_optuna()
+    import_extra("optuna", TUNING)
     tune_dir = (Path(log_dir) / plan.name).resolve()
     if (tune_dir / "tune_summary.json").exists():
         found = f"found a finished search in {tune_dir} (pass --name or --log-dir)"
