@@ -135,6 +135,7 @@ def sequential_td_update(
     rewards: list[float],
     discounts: list[float],
     alpha: float,
+    q_cur: list[list[float]] | None = None,
 ) -> list[float]:
     """Apply eqs. 9-10 in place to ``w`` for a batch of transitions, one after another.
 
@@ -155,17 +156,21 @@ def sequential_td_update(
     :param rewards: the rewards ``r_i``
     :param discounts: ``gamma`` where ``x'_i`` bootstraps, 0 at a terminal transition
     :param alpha: the learning rate of eq. 10
+    :param q_cur: ``(out @ w).tolist()`` when the caller has it already (else computed here)
     :return: the temporal-difference errors ``td_i`` (eq. 9)
     """
     n = len(actions)
+    if q_cur is None:
+        q_cur = (out @ w).tolist()  # eq. 3 at x_i
+    elif n > 1:
+        q_cur = [list(row) for row in q_cur]  # corrected below: not the caller's lists
     if n == 1:  # one env: no later transition to correct, one column of w to change
         a = actions[0]
-        q_cur, q_next = (out @ w).tolist()[0], (out_next @ w).tolist()[0]  # eq. 3 at x and x'
-        td = rewards[0] + discounts[0] * max(q_next) - q_cur[a]  # eqs. 9, 11
+        q_next1 = (out_next @ w).tolist()[0]  # eq. 3 at x'
+        td = rewards[0] + discounts[0] * max(q_next1) - q_cur[0][a]  # eqs. 9, 11
         column = w[:, a]
         column += (alpha * td) * phi[0]  # eq. 10: N_m(x) = alpha * phi_m(x); eq. 9, in place
         return [td]
-    q_cur = (out @ w).tolist()  # eq. 3 at x_i
     q_next = (out_next @ w).tolist()  # eq. 3 at x'_i
     g_cur = (phi @ out.T).tolist()  # [i][j] = <phi_i, out_j>
     g_next = (phi @ out_next.T).tolist()

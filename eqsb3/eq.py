@@ -156,10 +156,10 @@ class EQ(OffPolicyAlgorithm):
         self.temperature = float(temperature)
         self._td_abs_sum = 0.0
         self._td_count = 0
-        # the policy's activations (b, phi) at the observation whose bytes are _cache_key (a
-        # float64 copy is _cache_x), valid for the basis version _cache_version
+        # the policy's activations (b, phi) at the observation whose bytes are _cache_key (its
+        # dtype and shape are _cache_layout), valid for the basis version _cache_version
         self._cache_key: bytes | None = None
-        self._cache_x: np.ndarray | None = None
+        self._cache_layout: tuple[np.dtype, tuple[int, ...]] | None = None
         self._cache_version = -1
         self._cache_b: np.ndarray | None = None
         self._cache_phi: np.ndarray | None = None
@@ -167,6 +167,9 @@ class EQ(OffPolicyAlgorithm):
         self._gumbel_block = np.zeros((0,))
         self._gumbel_rng: np.random.Generator | None = None
         self._gumbel_next = 0
+        # U(x, .) at the latest action selection (eq. 3) and the bytes of the weights it used
+        self._chosen_u: list[list[float]] = []
+        self._chosen_weights: bytes | None = None
         if _init_setup_model:
             self._setup_model()
 
@@ -191,13 +194,15 @@ class EQ(OffPolicyAlgorithm):
         return [
             *super()._excluded_save_params(),
             "_cache_key",
-            "_cache_x",
+            "_cache_layout",
             "_cache_b",
             "_cache_phi",
             "_cache_version",
             "_gumbel_block",
             "_gumbel_rng",
             "_gumbel_next",
+            "_chosen_u",
+            "_chosen_weights",
             "_last_obs",
             "_last_original_obs",
             "_last_episode_starts",
@@ -303,24 +308,26 @@ class EQ(OffPolicyAlgorithm):
     def _features_of(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Activations ``(b, phi)`` at ``obs``: computed once per observation and basis version.
 
-        The cache is keyed on the observation's values (its bytes) and keeps its own float64
-        copy of it, so that an env that mutates its observation buffer in place cannot make
-        the activations of one step stand for another's.
+        The cache is keyed on the observation's values (its bytes, which it keeps), so that an
+        env that mutates its observation buffer in place cannot make the activations of one
+        step stand for another's.
         """
         key = obs.tobytes()
         if key != self._cache_key or self._cache_version != self.policy.version:
-            x = np.array(obs, dtype=np.float64)  # a copy: obs may be a buffer the env reuses
-            self._cache_b, self._cache_phi = self.policy.features(x)
-            self._cache_key, self._cache_x, self._cache_version = key, x, self.policy.version
+            self._cache_b, self._cache_phi = self.policy.features(_exact_float(obs))
+            self._cache_key, self._cache_layout = key, (obs.dtype, obs.shape)
+            self._cache_version = self.policy.version
         assert self._cache_b is not None and self._cache_phi is not None
         return self._cache_b, self._cache_phi
 
     def _features_of_chosen(self) -> tuple[np.ndarray, np.ndarray]:
         """Activations at the observations the latest actions were chosen in (cached by
-        :meth:`_sample_action`; recomputed from the cached copy if a merge changed the basis)."""
+        :meth:`_sample_action`; recomputed from the cached bytes if a merge changed the basis)."""
         if self._cache_version != self.policy.version:
-            assert self._cache_x is not None
-            self._cache_b, self._cache_phi = self.policy.features(self._cache_x)
+            assert self._cache_key is not None and self._cache_layout is not None
+            dtype, shape = self._cache_layout
+            x = np.frombuffer(self._cache_key, dtype=dtype).reshape(shape)
+            self._cache_b, self._cache_phi = self.policy.features(_exact_float(x))
             self._cache_version = self.policy.version
         assert self._cache_b is not None and self._cache_phi is not None
         return self._cache_b, self._cache_phi
@@ -339,6 +346,8 @@ class EQ(OffPolicyAlgorithm):
         if obs.tobytes() != self._cache_key or self._cache_version != policy.version:
             self._features_of(obs)
         u = policy.utilities(self._cache_b, self._cache_phi)  # type: ignore[arg-type]
+        # U(x, .) is also the first term of this step's TD errors: kept with the weights it saw
+        self._chosen_u, self._chosen_weights = u.tolist(), policy.w_np.tobytes()
         action = policy.select_actions(u, deterministic=False, gumbel=self._next_gumbel(u.shape))
         return action, action
 
@@ -376,10 +385,14 @@ class EQ(OffPolicyAlgorithm):
         policy = self.policy
         # x: the observations the actions were chosen in (features cached at action time,
         # recomputed if a merge changed the basis since)
+        # (and U(x, .) from the action selection, unless a callback changed the weights since)
         if self._cache_version == policy.version:
             b, phi = self._cache_b, self._cache_phi
+            q_cur = self._chosen_u if self._chosen_weights == policy.w_np.tobytes() else None
+            self._chosen_weights = None  # used once: the next step chooses anew
         else:
             b, phi = self._features_of_chosen()
+            q_cur = None
         # x': the next observations; for an env whose episode ended, VecEnv already reset it
         # and SB3 passes the terminal observation in its info. Their features stay cached for
         # the next action.
@@ -412,6 +425,7 @@ class EQ(OffPolicyAlgorithm):
             reward.tolist(),
             discounts,
             float(self.lr_schedule(self._current_progress_remaining)),
+            q_cur,
         )
         self._td_abs_sum += sum(map(abs, td))
         self._td_count += len(td)
@@ -427,32 +441,54 @@ class EQ(OffPolicyAlgorithm):
         learning_starts: int = 0,
         log_interval: int | None = None,
     ) -> RolloutReturn:
-        """SB3's ``collect_rollouts``, for as many steps as ``learn`` has left (``rollout_steps``
-        at most); a step on which a callback stops training is still learned from."""
-        left = -(-(self._total_timesteps - self.num_timesteps) // env.num_envs)  # ceil
-        steps = TrainFreq(max(1, min(train_freq.frequency, left)), TrainFrequencyUnit.STEP)
-        rollout = super().collect_rollouts(
-            env, callback, steps, replay_buffer, action_noise, learning_starts, log_interval
-        )
-        if rollout.continue_training:
-            return rollout
-        # A callback returned False right after env.step: SB3 returned before the rest of its
-        # step. Finish that step as SB3's loop would have (the callback's locals are the loop's).
-        step = callback.locals
-        dones = step["dones"]
-        self._update_info_buffer(step["infos"], dones)
-        self._store_transition(
-            None, step["buffer_actions"], step["new_obs"], step["rewards"], dones, step["infos"]
-        )
-        self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
-        self._on_step()
-        for _ in range(int(np.count_nonzero(dones))):
-            self._episode_num += 1
-            if log_interval is not None and self._episode_num % log_interval == 0:
-                self.dump_logs()
-        return RolloutReturn(
-            rollout.episode_timesteps, rollout.n_episodes + int(np.count_nonzero(dones)), False
-        )
+        """SB3's ``collect_rollouts`` (``OffPolicyAlgorithm``'s loop), for as many steps as ``learn``
+        has left (``rollout_steps`` at most); a step on which a callback stops training is still
+        learned from.
+
+        Each step makes SB3's calls in SB3's order, with the same local names handed to the
+        callbacks: ``_sample_action``, ``env.step``, ``callback.update_locals`` and ``on_step``,
+        ``_update_info_buffer``, ``_store_transition``, the progress remaining, ``_on_step``, then
+        one episode count (and ``dump_logs`` every ``log_interval`` episodes) per finished env.
+        Left out is what EQ never has: a replay buffer, action noise, gSDE, episode-unit chunks.
+        """
+        # Switch to eval mode (this affects batch norm / dropout)
+        self.policy.set_training_mode(False)
+        assert isinstance(env, VecEnv), "You must pass a VecEnv"
+        n_envs = env.num_envs
+        left = -(-(self._total_timesteps - self.num_timesteps) // n_envs)  # ceil
+        train_freq = TrainFreq(max(1, min(train_freq.frequency, left)), TrainFrequencyUnit.STEP)
+        # calls that would change nothing are skipped (unless a subclass has its own method):
+        # SB3's _update_info_buffer on a step that ends no episode and has no "episode" info,
+        # OffPolicyAlgorithm's empty _on_step
+        always_info_buffer = type(self)._update_info_buffer is not _SB3_INFO_BUFFER
+        own_on_step = type(self)._on_step is not OffPolicyAlgorithm._on_step
+        num_collected_steps, num_collected_episodes = 0, 0
+        callback.on_rollout_start()
+        continue_training = True
+        while continue_training and num_collected_steps < train_freq.frequency:
+            actions, buffer_actions = self._sample_action(learning_starts, action_noise, n_envs)
+            new_obs, rewards, dones, infos = env.step(actions)
+            self.num_timesteps += n_envs
+            num_collected_steps += 1
+            # Give access to local variables
+            callback.update_locals(locals())
+            # SB3 returns here when on_step is falsy; EQ first finishes the step (class docstring)
+            continue_training = bool(callback.on_step())
+            ended = dones.tolist().count(True)  # envs whose episode ended
+            if ended or always_info_buffer or _has_episode_info(infos):
+                self._update_info_buffer(infos, dones)
+            self._store_transition(replay_buffer, buffer_actions, new_obs, rewards, dones, infos)
+            self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+            if own_on_step:
+                self._on_step()
+            for _ in range(ended):
+                num_collected_episodes += 1
+                self._episode_num += 1
+                if log_interval is not None and self._episode_num % log_interval == 0:
+                    self.dump_logs()
+        if continue_training:
+            callback.on_rollout_end()
+        return RolloutReturn(num_collected_steps * n_envs, num_collected_episodes, continue_training)
 
     def train(self, gradient_steps: int, batch_size: int = 1) -> None:
         """Not used: EQ learns online in :meth:`_store_transition` (``gradient_steps=0``)."""
@@ -484,6 +520,22 @@ class EQ(OffPolicyAlgorithm):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+
+_SB3_INFO_BUFFER = OffPolicyAlgorithm._update_info_buffer
+
+
+def _has_episode_info(infos: list[dict[str, Any]]) -> bool:
+    """Whether an info holds SB3's ``"episode"`` (``_update_info_buffer`` takes it; it takes
+    ``"is_success"`` only from an env whose episode ended)."""
+    return any("episode" in info for info in infos)
+
+
+def _exact_float(obs: np.ndarray) -> np.ndarray:
+    """``obs`` as it is when its float64 values are exact (float32, float64: the basis arithmetic
+    then gives the same bits as on a float64 copy, and keeps no reference to it), else a float64
+    copy."""
+    return obs if obs.dtype.char in "fd" else np.array(obs, dtype=np.float64)
 
 
 def _json_ready(policy_kwargs: dict[str, Any] | None) -> dict[str, Any] | None:

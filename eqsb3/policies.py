@@ -221,6 +221,8 @@ class RBFPolicy(BasePolicy):
         self.precisions: np.ndarray = np.linalg.inv(self.cov_np) if len(self.cov_np) else self.cov_np
         off_diag = self.cov_np - np.einsum("nii->ni", self.cov_np)[..., None] * np.eye(self.cov_np.shape[-1])
         self._diagonal = bool(np.all(off_diag == 0))
+        #: the one-observation path of features() applies: Gaussians, diagonal covariances, N > 0
+        self._diagonal_gaussians = self.basis == "gaussian" and self._diagonal and len(self.mu_np) > 0
         self._half_inv_var: np.ndarray = -0.5 * np.einsum("nii->ni", self.precisions)
         # the same numbers axis by axis, (d, N), for the one-observation path of features()
         self._mu_t: np.ndarray = np.ascontiguousarray(self.mu_np.T)
@@ -331,14 +333,8 @@ class RBFPolicy(BasePolicy):
         :return: ``(b, phi)``: ``b[i, m] = B_m(x_i)`` (eqs. 4-5) and
             ``phi[i, m] = B_m(x_i) / sum_j B_j(x_i)`` (eq. 10), both (B, N)
         """
-        if self.basis == "rectangular":
-            b = bf.rectangular_activations(x, self.low_np, self.high_np, self.space_high_np)  # eq. 4
-            return b, bf.normalize_activations(b)  # eq. 10
-        if self.mu_np.shape[0] == 0:  # no basis function yet: U = 0 and nothing to update
-            b = np.zeros((x.shape[0], 0))
-            return b, b
         # this runs once per step: in-place ufuncs keep it to a few numpy calls
-        if self._diagonal and x.shape[0] == 1:
+        if self._diagonal_gaussians and x.shape[0] == 1:
             # one observation (a step of one env): the same arithmetic on (d, N), bit for bit
             diff = x.T - self._mu_t
             np.multiply(diff, diff, out=diff)
@@ -353,6 +349,12 @@ class RBFPolicy(BasePolicy):
             if total1 > 1e-250:
                 return b1, b1 / total1  # eq. 10
             return b1, bf.normalized_gaussian_activations(-2.0 * z1)  # eq. 10
+        if self.basis == "rectangular":
+            b = bf.rectangular_activations(x, self.low_np, self.high_np, self.space_high_np)  # eq. 4
+            return b, bf.normalize_activations(b)  # eq. 10
+        if self.mu_np.shape[0] == 0:  # no basis function yet: U = 0 and nothing to update
+            b = np.zeros((x.shape[0], 0))
+            return b, b
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
             np.multiply(diff, diff, out=diff)

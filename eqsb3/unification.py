@@ -172,12 +172,14 @@ class UnificationCallback(BaseCallback):
             self.grow()
         if not self.merge_pairs:
             return True
+        # the non-zero entries counted on plain floats (cheaper than numpy on a few envs)
         if self.count_on == "reward":
-            ticks = int(np.count_nonzero(self.locals["rewards"]))
+            rewards = self.locals["rewards"].tolist()
+            ticks = len(rewards) - rewards.count(0.0)
         elif self.count_on == "step":
             ticks = len(self.locals["rewards"])
         else:
-            ticks = int(np.count_nonzero(self.locals["dones"]))
+            ticks = self.locals["dones"].tolist().count(True)
         if ticks:
             self.update(ticks)
         return True

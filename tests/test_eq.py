@@ -273,3 +273,25 @@ def test_learns_the_ball_task_better_than_random() -> None:
     # steps to the ball, a failure counting as the time limit (the paper's metric)
     assert learned["mean_episode_length"] < 0.6 * random["mean_episode_length"], (learned, random)
     assert learned["success_rate"] > random["success_rate"] + 0.3
+
+
+def test_weights_changed_by_a_callback_before_learning_are_used() -> None:
+    """U(x, a) of the TD error (eq. 9) is read with the weights as they are when the step is
+    learned: a callback that rewrites them in place after the action was chosen is seen."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Rewrite(BaseCallback):
+        def _on_step(self) -> bool:
+            self.model.policy.weights.copy_(th.tensor([[3.0, 0.0], [0.0, 1.0]], dtype=th.float64))
+            return True
+
+    model, env = _one_step_model(terminal=False)
+    model.learn(1, callback=Rewrite())
+    a = env.actions[0]
+    bx = math.exp(-0.125)  # x = 0.5: B = (e^-1/8, e^-1/8), normalized (1/2, 1/2)
+    u_x = [3.0 * bx, 1.0 * bx]  # eq. 3 with the rewritten W(0) = (3, 0), W(1) = (0, 1)
+    m_next = max(3.0 * math.exp(-0.5), 1.0 * 1.0)  # x' = 1: B = (e^-1/2, 1)
+    td = 1.0 + 0.9 * m_next - u_x[a]  # eq. 9
+    expected = np.array([[3.0, 0.0], [0.0, 1.0]])
+    expected[:, a] += 0.5 * 0.5 * td  # eq. 10
+    np.testing.assert_allclose(np.asarray(model.policy.weights), expected, rtol=1e-12)
