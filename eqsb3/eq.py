@@ -51,9 +51,10 @@ class EQ(OffPolicyAlgorithm):
     tabular Q-learning. The *unification stage* (merging similar basis functions) is an SB3
     callback, :class:`~eqsb3.unification.UnificationCallback`.
 
-    How it maps onto SB3's ``OffPolicyAlgorithm``: EQ keeps SB3's whole step loop
-    (``collect_rollouts``: action selection, ``env.step``, callbacks, episode statistics,
-    logging) and learns online at the one place SB3 hands over each step's transitions,
+    How it maps onto SB3's ``OffPolicyAlgorithm``: EQ's ``collect_rollouts`` is SB3's step loop
+    (action selection, ``env.step``, callbacks with the same locals, episode statistics,
+    logging, in SB3's order) without the replay-buffer machinery EQ has no use for, and EQ
+    learns online at the one place SB3 hands over each step's transitions,
     ``_store_transition``: called exactly once per ``env.step``, it applies eqs. 9-10 to each of
     the ``n_envs`` transitions exactly once, in env order 0, 1, ..., n_envs - 1 (each update
     sees the weights left by the previous one, as if the envs had stepped one after another).
@@ -80,10 +81,12 @@ class EQ(OffPolicyAlgorithm):
 
     The per-step arithmetic runs in numpy on views of the policy's CPU tensors (which stay the
     source of truth for ``state_dict``, ``get_parameters`` and saving). The activations of the
-    next observation, computed for the update, are kept with a copy of that observation and
+    next observation, computed for the update, are kept with the bytes of that observation and
     the basis version, and reused by the next action selection when the observation still
     holds the same values (a VecEnv that returns one buffer mutated in place is handled: the
-    cache is keyed on values, not on the array's identity). EQ runs on the CPU only.
+    cache is keyed on values, not on the array's identity). ``U(x, .)`` computed to choose the
+    action is reused in the TD error unless the weights changed in between (their bytes are
+    compared). EQ runs on the CPU only.
 
     Saving: ``save`` writes SB3's zip with every field as JSON, including the spaces, the
     learning rate (a float or SB3's linear/constant schedule) and the policy class (by name),

@@ -10,6 +10,8 @@
                 (buffer_action if buffer_action.ndim == 1 else buffer_action.reshape(-1)).tolist(),
                 reward.tolist(),
                 discounts,
+                float(self.lr_schedule(self._current_progress_remaining)),
+                q_cur,
   new: |2
                 out[::-1],
                 phi[::-1],
@@ -17,6 +19,8 @@
                 buffer_action.reshape(-1).tolist()[::-1],
                 reward.tolist()[::-1],
                 discounts[::-1],
+                float(self.lr_schedule(self._current_progress_remaining)),
+                None if q_cur is None else q_cur[::-1],
 - name: reset-S
   what: the surviving functions' S reset to 0 after a merge
   path: eqsb3/unification.py

@@ -73,7 +73,10 @@ class Watch(BaseCallback):
 
     def _on_step(self) -> bool:
         seen = [self.locals[k] for k in STEP_LOCALS]  # a KeyError if the loop did not pass one
-        seen = [timeless(v) if k == "infos" else np.array(v).tolist() for k, v in zip(STEP_LOCALS, seen)]
+        seen = [
+            timeless(v) if k == "infos" else np.array(v).tolist()
+            for k, v in zip(STEP_LOCALS, seen, strict=True)
+        ]
         counts = (self.n_calls, self.num_timesteps, self.model._episode_num, len(self.model.ep_info_buffer))
         self.events.append(("step", *counts, *seen))
         self.episodes += int(np.count_nonzero(self.locals["dones"]))
