@@ -16,7 +16,6 @@ then the Cornish-Fisher expansion (within 1e-4), not SciPy (40 MB).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import csv
 import importlib
 import json
@@ -50,13 +49,11 @@ Z975 = 1.959963984540054
 RULES = ("greedy", "stochastic")
 RULE_TITLES = {"greedy": "greedy rule (argmax)", "stochastic": "stochastic rule (EQ: Boltzmann, eq. 27)"}
 TRAINING_TAG = "rollout/ep_len_mean"
-RULE_COLUMNS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "ci95", "success_rate"))
 THRESHOLD_NOTE = (
     "Greedy evaluations, mean [95% confidence interval] over seeds (Student's t). Env steps to the first "
     "evaluation whose mean return reaches the threshold: over the seeds that reached it. Env steps/s: "
     "of training, without the evaluations; wall time: the whole run."
 )
-TABLE_FIELDS = ("group", "algo", "env", "runs", "failed", "trials", *RULE_COLUMNS, "n_basis", "wall_time_s")
 
 
 @dataclass
@@ -109,13 +106,6 @@ def mean_ci(values: Iterable[float | None]) -> tuple[float, float, int]:
     if len(x) < 2:
         return (float(x[0]) if len(x) else math.nan), math.nan, len(x)
     return float(x.mean()), float(t975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))), len(x)
-
-
-def stats_row(name: str, values: Iterable[float | None]) -> dict[str, float]:
-    """``{name, name_ci_low, name_ci_high}`` of :func:`mean_ci` (one value: the value itself)."""
-    mean, half, n = mean_ci(values)
-    half = 0.0 if n == 1 else half
-    return {name: mean, f"{name}_ci_low": mean - half, f"{name}_ci_high": mean + half}
 
 
 # ----------------------------------------------------------------------------- reading
@@ -200,20 +190,23 @@ def training_curve(
 def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
     """One row per group: the final evaluation (``status.json``) averaged over its runs."""
     groups, failed = by_group(runs), [str(f.get("group")) for f in failures]
+
+    def mean(values: Iterable[Any]) -> float:
+        return mean_ci(None if v is None else float(v) for v in values)[0]
+
     rows = []
     for group in dict.fromkeys([*groups, *failed]):
         statuses = [r.status for r in groups.get(group, [])]
-        row: dict[str, Any] = {"group": group, "runs": len(statuses), "failed": failed.count(group)}
-        for key in ("algo", "env"):
-            row[key] = ", ".join(sorted({str(s.get(key)) for s in statuses}))
-        for key in ("trials", "n_basis", "wall_time_s"):
-            row[key] = mean_ci(None if s.get(key) is None else float(s[key]) for s in statuses)[0]
+        row: dict[str, Any] = {"group": group}
+        row |= {k: ", ".join(sorted({str(s.get(k)) for s in statuses})) for k in ("algo", "env")}
+        row |= {"runs": len(statuses), "failed": failed.count(group)}
+        row["trials"] = mean(s.get("trials") for s in statuses)
         for rule in RULES:
             finals = [(s.get("final_evaluation") or {}).get(rule) or {} for s in statuses]
             steps = mean_ci(f.get("mean_steps_to_goal") for f in finals)
             row[f"{rule}_mean_steps_to_goal"], row[f"{rule}_ci95"] = steps[:2]
-            row[f"{rule}_success_rate"] = mean_ci(f.get("success_rate") for f in finals)[0]
-        rows.append(row)
+            row[f"{rule}_success_rate"] = mean(f.get("success_rate") for f in finals)
+        rows.append(row | {k: mean(s.get(k) for s in statuses) for k in ("n_basis", "wall_time_s")})
     return rows
 
 
@@ -381,7 +374,7 @@ def report_sweep(
     rows = final_table(runs, failures)
     md = out / "final_metrics.md"
     write_text_atomic(md, f"# {root.resolve().name}: final metrics\n\n" + markdown_table(rows, failures))
-    write_csv(out / "final_metrics.csv", rows, TABLE_FIELDS)
+    write_csv(out / "final_metrics.csv", rows)
     spec = folder_report(root)
     extra = report_thresholds(runs, spec, out, root.resolve().name) if spec.thresholds else []
     return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures), extra)
@@ -389,10 +382,13 @@ def report_sweep(
 
 # ----------------------------------------------------------------------------- tables of stats rows
 def stats_of(rows: list[dict[str, float]], **key: Any) -> dict[str, Any]:
-    """``key`` and :func:`stats_row` of every metric of per-seed rows."""
+    """``key``, ``n_seeds`` and, for every metric of per-seed rows, ``{name, name_ci_low, name_ci_high}``
+    of :func:`mean_ci` (one value: the value itself)."""
     out: dict[str, Any] = {**key, "n_seeds": len(rows)}
     for name in rows[0] if rows else ():
-        out.update(stats_row(name, [r[name] for r in rows]))
+        mean, half, n = mean_ci(r[name] for r in rows)
+        half = 0.0 if n == 1 else half
+        out |= {name: mean, f"{name}_ci_low": mean - half, f"{name}_ci_high": mean + half}
     return out
 
 
@@ -558,14 +554,8 @@ RUN_KEYS = ("seed", "status", "trials")
 
 
 def folder_report(root: Path) -> ReportConfig:
-    """The ``report:`` section of a sweep folder's ``sweep.yaml``; in a folder written before
-    ``report:`` existed, that of the shipped sweep config of the folder's name (if any)."""
+    """The ``report:`` section of a sweep folder's ``sweep.yaml`` (none: an empty one)."""
     data = schema.read_yaml(root / "sweep.yaml") if (root / "sweep.yaml").is_file() else {}
-    if "report" not in data:
-        from eqsb3.config import find_config
-
-        with contextlib.suppress(schema.ConfigError):
-            data = schema.read_yaml(find_config(root.resolve().name))
     return report_config(data.get("report"))
 
 
@@ -607,7 +597,7 @@ def basis_at(per_trial: dict[int, int], trials: int, initial: int | None) -> flo
 class PaperGroup:
     """One entry of a paper sweep, read back: its key, completed runs, the first run's config, its
     display name and colour (``report.labels`` / ``colors``), each run's basis counts
-    (:func:`read_basis`) and final policy (EQ only)."""
+    (:func:`read_basis`), final policy and basis functions before training (EQ only; else ``None``)."""
 
     key: str
     runs: list[RunInfo]
@@ -616,17 +606,7 @@ class PaperGroup:
     color: str | None = None
     basis: list[dict[int, int]] = field(default_factory=list)
     policies: list[Any] = field(default_factory=list)
-
-    @property
-    def initial(self) -> int | None:
-        """Basis functions before training, from the config (``None``: not EQ)."""
-        kw = self.config.algo.policy_kwargs
-        if self.config.algo.name != "eq":
-            return None
-        if kw.get("centers") is not None:
-            return len(kw["centers"])
-        d = len(self.policies[0].mu_np[0]) if self.policies else 1
-        return int(np.prod(kw.get("grid") or [DEFAULT_CELLS_PER_AXIS] * d))
+    initial: int | None = None
 
 
 @dataclass
@@ -643,6 +623,7 @@ class PaperTables:
     basis: list[dict[str, Any]] = field(default_factory=list)
     allocation: list[dict[str, Any]] = field(default_factory=list)
     robustness: list[dict[str, Any]] = field(default_factory=list)
+    paper_basis: dict[int, float] = field(default_factory=dict)  # report.paper.basis_paper, by trials
 
     @classmethod
     def read(cls, folder: str | Path) -> PaperTables:
@@ -669,8 +650,10 @@ class PaperTables:
             g.label, g.color = spec.labels.get(g.key, g.key), spec.colors.get(g.key)
             g.basis = [read_basis(run.run_dir) for run in g.runs]
             if g.config.algo.name == "eq":
-                algo = resolve_algorithm(g.config.algo.name)
+                algo, kw = resolve_algorithm("eq"), g.config.algo.policy_kwargs
                 g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
+                grid = kw.get("grid") or [DEFAULT_CELLS_PER_AXIS] * len(g.policies[0].mu_np[0])
+                g.initial = len(kw["centers"]) if kw.get("centers") is not None else int(np.prod(grid))
         kwargs, ev = groups[0].config.env.kwargs, groups[0].config.callbacks.evaluation
         env = gym.make(env_id, **kwargs)
         limit, actions = int(env.spec.max_episode_steps), list(env.metadata["action_names"])  # type: ignore[union-attr]
@@ -681,6 +664,7 @@ class PaperTables:
         rows = evaluate_conditions(policy, env_id, kwargs, *protocol)
         measured = {r["condition"]: task_metrics(task, r, limit) for r in rows}
         tables = cls(task, groups, limit, actions, measured, failures)
+        tables.paper_basis = {int(t): float(c) for t, c in task.basis_paper}
         tables.compute()
         return tables
 
@@ -710,12 +694,9 @@ class PaperTables:
                 )
             for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
                 mu, sd = policy.mu_np, np.sqrt(np.diagonal(policy.cov_np, axis1=1, axis2=2))
-                greedy, head = (
-                    policy.q_values(mu).argmax(axis=1),
-                    {"group": g.key, "seed": run.status.get("seed")},
-                )
+                greedy, seed = policy.q_values(mu).argmax(axis=1), run.status.get("seed")
                 for rank, m in enumerate(np.lexsort(mu.T[::-1])):
-                    row = head | {"n_basis": policy.n_basis, "rank": rank}
+                    row = {"group": g.key, "seed": seed, "n_basis": policy.n_basis, "rank": rank}
                     row["greedy_action"] = self.actions[int(greedy[m])]
                     for i in range(mu.shape[1]):
                         row |= {f"center_{i}": float(mu[m, i]), f"sigma_{i}": float(sd[m, i])}
@@ -741,11 +722,6 @@ class PaperTables:
         """A group's curve against trials: of a metric by a rule (``where``), else of the basis count."""
         rows, marker = (self.curves, "o") if where else (self.basis, None)
         return rows_series(rows, g.key, metric, "trials", scale, g.label, g.color, marker, **where)
-
-    @property
-    def paper_basis(self) -> dict[int, float]:
-        """The paper's basis counts by trials (``report.paper.basis_paper``)."""
-        return {int(t): float(c) for t, c in self.task.basis_paper}
 
     def figures(self, out: Path) -> list[Path]:
         """``<task>_curves.png``, ``<task>_basis.png``, ``<task>_allocation.png``."""
@@ -876,15 +852,14 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
         f"{head}; `README.md` beside it says what is measured.",
         "",
     ]
-    written, robust, runs, scripted_rows, sweeps, read = [], [], [], [], [], []
+    csvs: dict[str, list[dict[str, Any]]] = {}
+    figures, robust, runs, scripted_rows, sweeps, read = [], [], [], [], [], []
     for folder in folders:
         tables = PaperTables.read(folder)
         read.append(tables)
         task, failures = tables.task, tables.failures
-        for name in ("curves", "basis", "allocation"):
-            write_csv(out / f"{task.name}_{name}.csv", getattr(tables, name))
-            written.append(out / f"{task.name}_{name}.csv")
-        written += tables.figures(out)
+        csvs |= {f"{task.name}_{name}": getattr(tables, name) for name in ("curves", "basis", "allocation")}
+        figures += tables.figures(out)
         lines += [*tables.markdown(), *([f"Cells that did not complete: {failures}", ""] if failures else [])]
         robust += tables.robustness
         scripted_rows += [{"task": task.name, "condition": c, **m} for c, m in tables.scripted.items()]
@@ -896,10 +871,14 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
                 runs.append(row | {"wall_time_s": run.status.get("wall_time_s"), "run_dir": rel})
         seeds = sorted({run.status.get("seed") for g in tables.groups for run in g.runs})
         sweeps.append({"folder": str(folder), "task": task.name, "seeds": seeds, "failed": failures})
-    for name, rows in (("robustness", robust), ("scripted", scripted_rows), ("runs", runs)):
+    csvs |= {"robustness": robust, "scripted": scripted_rows, "runs": runs}
+    for name, rows in csvs.items():
         write_csv(out / f"{name}.csv", rows)
-        written.append(out / f"{name}.csv")
-    written.append(plot_robustness(read, out / "robustness.png"))
+    written = [
+        *(out / f"{name}.csv" for name in csvs),
+        *figures,
+        plot_robustness(read, out / "robustness.png"),
+    ]
     write_text_atomic(out / "tables.md", "\n".join(lines) + "\n")
     write_json_atomic(out / "manifest.json", {**info, "sweeps": sweeps})
     return [*written, out / "tables.md", out / "manifest.json"]
