@@ -26,6 +26,7 @@ from eqsb3.schema import (
     build,
     check_folder_name,
     check_positive,
+    check_seeds,
     dump_yaml,
     one_line,
     read_yaml,
@@ -216,10 +217,7 @@ def _check_values(config: Config) -> None:
     check_positive("budget.n_episodes", config.budget.n_episodes)
     if config.budget.n_timesteps is None and config.budget.n_episodes is None:
         raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
-    if not config.seeds:
-        raise ConfigError("seeds", "expected a non-empty list of integers, found []")
-    if any(s < 0 for s in config.seeds):
-        raise ConfigError("seeds", f"expected non-negative integers, found {config.seeds}")
+    check_seeds("seeds", config.seeds)
     check_positive("callbacks.checkpoint.save_freq", config.callbacks.checkpoint.save_freq, allow_none=False)
     ev = config.callbacks.evaluation
     check_positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)

@@ -170,7 +170,7 @@ def check_folder_name(key: str, name: str | None) -> None:
 def check_seeds(key: str, seeds: Sequence[int]) -> None:
     """:raises ConfigError: unless ``seeds`` is a non-empty list of distinct non-negative integers"""
     if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
-        raise ConfigError(key, f"expected distinct non-negative integers, found {list(seeds)}")
+        raise ConfigError(key, f"expected a non-empty list of distinct integers >= 0, found {list(seeds)}")
 
 
 # ----------------------------------------------------------------------------- YAML and overrides
