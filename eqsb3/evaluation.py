@@ -83,20 +83,18 @@ class EvaluationResult:
         """Mean undiscounted return."""
         return float(np.mean(self.episode_rewards))
 
+    @property
+    def std_reward(self) -> float:
+        return float(np.std(self.episode_rewards))
+
+    @property
+    def mean_episode_length(self) -> float:
+        return float(np.mean(self.episode_lengths))
+
     def row(self, trials: int | None, timesteps: int) -> dict[str, Any]:
-        """One ``evaluations.csv`` row."""
-        return {
-            "trials": "" if trials is None else trials,
-            "timesteps": timesteps,
-            "rule": self.rule,
-            "n_episodes": self.n_episodes,
-            "mean_steps_to_goal": self.mean_steps_to_goal,
-            "std_steps_to_goal": self.std_steps_to_goal,
-            "success_rate": self.success_rate,
-            "mean_reward": self.mean_reward,
-            "std_reward": float(np.std(self.episode_rewards)),
-            "mean_episode_length": float(np.mean(self.episode_lengths)),
-        }
+        """One ``evaluations.csv`` row (:data:`CSV_FIELDS`)."""
+        head = {"trials": "" if trials is None else trials, "timesteps": timesteps}
+        return head | {k: getattr(self, k) for k in CSV_FIELDS[2:]}
 
 
 class FunctionPolicy:

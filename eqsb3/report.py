@@ -25,7 +25,7 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -523,6 +523,16 @@ def report_thresholds(runs: Sequence[RunInfo], spec: ReportConfig, out: Path, ti
     return [out / "thresholds.md", *written]
 
 
+def report_after(folder: Path, prog: str, say: Callable[[str], None]) -> None:
+    """:func:`report_sweep` at the end of a sweep or a search: a failure only warns (its runs are done)."""
+    try:
+        outputs = report_sweep(folder)
+    except Exception as exc:
+        print(f"{prog}: warning: could not write the report: {schema.one_line(exc)}", file=sys.stderr)
+        return
+    say(f"plots: {outputs.png}, table: {outputs.markdown}" + "".join(f", {p}" for p in outputs.thresholds))
+
+
 def emit(lines: list[str], output: Path | None) -> None:
     """Print a markdown report (a benchmark's) and, when ``output`` is given, write it there."""
     print("\n".join(lines))
@@ -892,13 +902,12 @@ def plot_robustness(read: list[PaperTables], path: Path) -> Path:
     fig, axes = pyplot().subplots(n, 2, figsize=(14, 4.2 * n), squeeze=False)
     for ax_row, tables in zip(axes, read, strict=False):
         task, sel, by_key = tables.task, tables.robustness, {g.key: g for g in tables.groups}
-        metric, ylabel, scale = task.metrics[0]
+        (metric, ylabel, scale), (low, high) = task.metrics[0], metric_range(task.metrics[0][0], tables.limit)
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
         for ax, rule in zip(ax_row, RULES, strict=True):
             for k, g in enumerate(groups):
                 pts = [(c, pick(sel, group=g, condition=cn, rule=rule)) for c, cn in enumerate(conditions)]
                 pts = [(c - 0.4 + 0.8 / len(groups) * (k + 0.5), r) for c, r in pts if r is not None]
-                low, high = metric_range(metric, pts[0][1]["time_limit"]) if pts else (0, 1)
                 y = np.array([r[metric] for _, r in pts])
                 lo, hi = (
                     np.clip([r[f"{metric}_ci_{s}"] for _, r in pts], low, high) for s in ("low", "high")

@@ -43,7 +43,7 @@ import yaml
 from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import ReportConfig, read_json, report_config
+from eqsb3.report import ReportConfig, read_json, report_after, report_config
 from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
@@ -762,16 +762,7 @@ def locked_sweep(
     for record in (r for r in records if r["status"] == "failed"):
         say(f"  failed: {record['cell']}: {record['error']}")
     if plot and counts.get("completed"):
-        try:
-            from eqsb3.report import report_sweep
-
-            outputs = report_sweep(sweep_dir)
-            say(
-                f"plots: {outputs.png}, table: {outputs.markdown}"
-                + "".join(f", {p}" for p in outputs.thresholds)
-            )
-        except Exception as exc:  # a plot must never fail a sweep whose runs are done
-            print(f"{PROG}: warning: could not plot the sweep: {schema.one_line(exc)}", file=sys.stderr)
+        report_after(sweep_dir, PROG, say)
     return SweepResult(sweep_dir, relative_rows(records, sweep_dir), interrupted)
 
 

@@ -27,7 +27,7 @@ from eqsb3 import schema
 from eqsb3.config import Config, check_config, dump_config, find_config, from_dict
 from eqsb3.evaluation import read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import report_sweep
+from eqsb3.report import report_after
 from eqsb3.schema import ConfigError, cli_error
 from eqsb3.sweep import (
     Job,
@@ -416,10 +416,7 @@ def run_tune(
     if best is not None:
         say(f"best: {best['trial']}: {best['objective']:.3f} ({best['params']}) -> {best_path}")
     if completed:  # the trials' learning curves and final metrics, as for a sweep
-        try:
-            say(f"report: {report_sweep(tune_dir).markdown}")
-        except Exception as exc:  # a plot must never fail a search whose trials are done
-            print(f"{PROG}: warning: could not plot the trials: {exc}", file=sys.stderr)
+        report_after(tune_dir, PROG, say)
     return TuneResult(tune_dir, rows, best, best_path, interrupted)
 
 

@@ -40,7 +40,7 @@ SWEEP: dict[str, Any] = {
     "configs": [
         "ball_eq",
         {"config": "ball_dqn", "set": DQN_SMALL},
-        {"config": "ball_qlearning", "label": "broken", "set": {"algo.kwargs.learning_rate": "oops"}},
+        {"config": "ball_qlearning", "label": "broken", "set": {"algo.kwargs.temperature": -1.0}},
     ],
     "seeds": [0, 1],
     "overrides": list(FAST),
@@ -103,7 +103,7 @@ def test_cells_are_named_by_config_and_seed(plan: SweepPlan) -> None:
     assert cell.config["algo"]["kwargs"]["learning_starts"] == 10
     assert cell.config["budget"]["n_episodes"] == 6  # from the overrides
     assert cell.config["logging"]["progress_bar"] is False
-    assert plan.cells[4].overrides == ["algo.kwargs.learning_rate=oops"]
+    assert plan.cells[4].overrides == ["algo.kwargs.temperature=-1.0"]
     assert sweep_from_dict(SWEEP).cells == plan.cells  # deterministic
 
 
@@ -172,7 +172,7 @@ def test_a_failing_cell_is_reported_and_the_rest_finish(local_sweep: SweepResult
     for seed in (0, 1):
         record = by_cell(local_sweep)[f"broken/seed{seed}"]
         assert record["status"] == "failed"
-        assert "learning rate" in record["error"] and "\n" not in record["error"]
+        assert "temperature must be > 0" in record["error"] and "\n" not in record["error"]
         assert record["run_dir"] is None  # the constructor refused it: no run folder, as in the trainer
     summary = json.loads((local_sweep.sweep_dir / "sweep_summary.json").read_text())
     assert summary["counts"] == {"completed": 4, "failed": 2}
@@ -330,7 +330,7 @@ def test_dry_run_lists_the_cells(
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 6
     assert lines[0].startswith("ball_eq/seed0\teq\t-\tdone: ")
-    assert lines[4] == "broken/seed0\teq\talgo.kwargs.learning_rate=oops\tto run"
+    assert lines[4] == "broken/seed0\teq\talgo.kwargs.temperature=-1.0\tto run"
 
 
 def test_shipped_sweep_config_is_valid() -> None:
