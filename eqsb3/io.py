@@ -66,17 +66,17 @@ def write_csv(
 
 
 @contextmanager
-def handling_sigint(handler: Any) -> Iterator[None]:
-    """``handler`` for SIGINT (Ctrl-C) within the block, the previous one restored after; outside
-    the main thread (where signal handlers cannot be set: a Ray trial, a thread pool) nothing."""
+def handling_sigint(handler: Any, signum: int = signal.SIGINT) -> Iterator[None]:
+    """``handler`` for SIGINT (Ctrl-C; or ``signum``) within the block, the previous one restored after;
+    outside the main thread (where signal handlers cannot be set: a Ray trial, a thread pool) nothing."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, handler)
+    previous = signal.signal(signum, handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.signal(signum, previous)
 
 
 @contextmanager

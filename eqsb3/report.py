@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from eqsb3 import schema
-from eqsb3.evaluation import FunctionPolicy, evaluate_conditions, read_evaluations
+from eqsb3.evaluation import RULES, FunctionPolicy, evaluate_conditions, read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.policies import DEFAULT_CELLS_PER_AXIS
 
@@ -46,7 +46,6 @@ T975 = (
     2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
 )  # fmt: skip
 Z975 = 1.959963984540054
-RULES = ("greedy", "stochastic")
 RULE_TITLES = {"greedy": "greedy rule (argmax)", "stochastic": "stochastic rule (EQ: Boltzmann, eq. 27)"}
 TRAINING_TAG = "rollout/ep_len_mean"
 THRESHOLD_NOTE = (

@@ -42,14 +42,14 @@ import yaml
 
 from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
-from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
+from eqsb3.evaluation import RULES
+from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import ReportConfig, read_json, report_after, report_config
 from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
 EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
 RAY_INSTALL_HINT = 'pip install "eqsb3[ray]"'
-RULES = ("greedy", "stochastic")
 RULE_METRICS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "success_rate"))
 METRIC_FIELDS = ("timesteps", "trials", "evaluated_after", *RULE_METRICS, "n_basis", "wall_time_s")
 CELL_FIELDS = ("cell", "group", "label", "config", "overrides", "seed", "algo", "env", "status", "skipped")
@@ -385,20 +385,14 @@ class Outcome:
 
 
 def call_job(fn: Callable[..., Any], args: tuple[Any, ...]) -> Outcome:
-    """Run a job in a worker, with Ctrl-C enabled for its duration, and catch what it raises."""
-    previous: Any = None
-    with contextlib.suppress(ValueError):  # not in the main thread: leave signals alone
-        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    """Run a job in a worker with Ctrl-C enabled while it runs (main thread only), catching what it raises."""
     try:
-        return Outcome("ok", value=fn(*args))
+        with handling_sigint(signal.default_int_handler):
+            return Outcome("ok", value=fn(*args))
     except KeyboardInterrupt:
         return Outcome("interrupted", error="interrupted")
     except Exception as exc:
         return Outcome("failed", error=schema.one_line(exc), traceback=traceback.format_exc())
-    finally:
-        if previous is not None:
-            with contextlib.suppress(ValueError):
-                signal.signal(signal.SIGINT, previous)
 
 
 def init_worker() -> None:
@@ -812,27 +806,22 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.sweep``."""
     args = build_parser().parse_args(argv)
-    previous: Any = None
-    with contextlib.suppress(ValueError):  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C
-        previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
-    try:
-        check_backend(args.backend, args.address, args.max_concurrent)
-        plan = load_sweep(args.config, overrides=args.set, seeds=args.seed, name=args.name)
-        if args.dry_run:
-            sweep_dir = Path(args.log_dir) / plan.name
-            for cell in plan.cells:
-                done = find_completed(sweep_dir, cell) if sweep_dir.is_dir() else None
-                state = f"done: {done}" if done is not None else "to run"
-                algo, overrides = cell.config["algo"]["name"], "; ".join(cell.overrides) or "-"
-                print(f"{cell.key}\t{algo}\t{overrides}\t{state}")
-            return 0
-        plot = False if args.no_plot else None
-        result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
+    try:  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C
+        with handling_sigint(signal.default_int_handler, signal.SIGTERM):
+            check_backend(args.backend, args.address, args.max_concurrent)
+            plan = load_sweep(args.config, overrides=args.set, seeds=args.seed, name=args.name)
+            if args.dry_run:
+                sweep_dir = Path(args.log_dir) / plan.name
+                for cell in plan.cells:
+                    done = find_completed(sweep_dir, cell) if sweep_dir.is_dir() else None
+                    state = f"done: {done}" if done is not None else "to run"
+                    algo, overrides = cell.config["algo"]["name"], "; ".join(cell.overrides) or "-"
+                    print(f"{cell.key}\t{algo}\t{overrides}\t{state}")
+                return 0
+            plot = False if args.no_plot else None
+            result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
     except (ConfigError, KeyboardInterrupt) as exc:
         return cli_error(PROG, exc)
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
     if result.interrupted:
         print(f"{PROG}: interrupted", file=sys.stderr)
     return result.exit_status
