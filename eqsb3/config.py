@@ -152,7 +152,7 @@ class EvaluationConfig:
     n_envs: int = 1  #: evaluation envs stepped together (results depend on it)
     final: bool = True  #: evaluate when training ends, unless that step was just evaluated
     #: robustness: name -> env kwargs on top of ``env.kwargs``; the final model into ``robustness.csv``
-    conditions: dict[str, Any] = field(default_factory=dict)
+    conditions: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 @dataclass
@@ -231,12 +231,6 @@ def _check_values(config: Config) -> None:
         )
     if ev.seed < 0:
         raise ConfigError("callbacks.evaluation.seed", f"expected a non-negative integer, found {ev.seed}")
-    for name, kwargs in ev.conditions.items():
-        if not isinstance(kwargs, dict):
-            found = f"found {kwargs!r}"
-            raise ConfigError(
-                f"callbacks.evaluation.conditions.{name}", f"expected a mapping of env kwargs, {found}"
-            )
     uni = config.callbacks.unification
     if not 0.0 <= uni.beta <= 1.0:
         raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")

@@ -443,10 +443,7 @@ class ReportConfig:
 
 def report_config(data: Any) -> ReportConfig:
     """Check a ``report:`` section (:class:`eqsb3.schema.ConfigError` on a bad key or value)."""
-    spec = schema.build(ReportConfig, data if data is not None else {}, "report")
-    where = "report.thresholds."
-    spec.thresholds = {k: schema.convert(v, float, where + k) for k, v in spec.thresholds.items()}
-    return spec
+    return schema.build(ReportConfig, data if data is not None else {}, "report")
 
 
 def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:

@@ -124,7 +124,8 @@ def convert(value: Any, tp: Any, key: str) -> Any:
     if origin is dict or tp is dict:
         if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
             raise ConfigError(key, f"expected a mapping with string keys, found {describe_value(value)}")
-        return dict(value)
+        item = get_args(tp)[1] if get_args(tp) else Any
+        return {k: convert(v, item, f"{key}.{k}") for k, v in value.items()}
     if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
     if tp in (bool, str) and isinstance(value, tp):
