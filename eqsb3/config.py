@@ -26,6 +26,7 @@ from eqsb3.schema import (
     build,
     check_folder_name,
     check_positive,
+    check_seeds,
     dump_yaml,
     one_line,
     read_yaml,
@@ -151,7 +152,7 @@ class EvaluationConfig:
     n_envs: int = 1  #: evaluation envs stepped together (results depend on it)
     final: bool = True  #: evaluate when training ends, unless that step was just evaluated
     #: robustness: name -> env kwargs on top of ``env.kwargs``; the final model into ``robustness.csv``
-    conditions: dict[str, Any] = field(default_factory=dict)
+    conditions: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 @dataclass
@@ -216,10 +217,7 @@ def _check_values(config: Config) -> None:
     check_positive("budget.n_episodes", config.budget.n_episodes)
     if config.budget.n_timesteps is None and config.budget.n_episodes is None:
         raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
-    if not config.seeds:
-        raise ConfigError("seeds", "expected a non-empty list of integers, found []")
-    if any(s < 0 for s in config.seeds):
-        raise ConfigError("seeds", f"expected non-negative integers, found {config.seeds}")
+    check_seeds("seeds", config.seeds)
     check_positive("callbacks.checkpoint.save_freq", config.callbacks.checkpoint.save_freq, allow_none=False)
     ev = config.callbacks.evaluation
     check_positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)
@@ -233,12 +231,6 @@ def _check_values(config: Config) -> None:
         )
     if ev.seed < 0:
         raise ConfigError("callbacks.evaluation.seed", f"expected a non-negative integer, found {ev.seed}")
-    for name, kwargs in ev.conditions.items():
-        if not isinstance(kwargs, dict):
-            found = f"found {kwargs!r}"
-            raise ConfigError(
-                f"callbacks.evaluation.conditions.{name}", f"expected a mapping of env kwargs, {found}"
-            )
     uni = config.callbacks.unification
     if not 0.0 <= uni.beta <= 1.0:
         raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")

@@ -124,7 +124,8 @@ def convert(value: Any, tp: Any, key: str) -> Any:
     if origin is dict or tp is dict:
         if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
             raise ConfigError(key, f"expected a mapping with string keys, found {describe_value(value)}")
-        return dict(value)
+        item = get_args(tp)[1] if get_args(tp) else Any
+        return {k: convert(v, item, f"{key}.{k}") for k, v in value.items()}
     if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
     if tp in (bool, str) and isinstance(value, tp):
@@ -170,7 +171,7 @@ def check_folder_name(key: str, name: str | None) -> None:
 def check_seeds(key: str, seeds: Sequence[int]) -> None:
     """:raises ConfigError: unless ``seeds`` is a non-empty list of distinct non-negative integers"""
     if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
-        raise ConfigError(key, f"expected distinct non-negative integers, found {list(seeds)}")
+        raise ConfigError(key, f"expected a non-empty list of distinct integers >= 0, found {list(seeds)}")
 
 
 # ----------------------------------------------------------------------------- YAML and overrides
