@@ -4,7 +4,7 @@
 
 Each variant is the shipped config plus ``--set`` overrides, trained once per seed with the
 trainer and evaluated after its last trial on 100 fixed placements (evaluation seed 12345)
-by both rules. A screen, not a confirmation: 3 seeds (the README's numbers come from
+by both rules. A screen, not a confirmation: 5 seeds (the README's numbers come from
 scripts/self_org.py's 10 seeds).
 """
 
@@ -25,28 +25,24 @@ from eqsb3.train import run
 PAPER = ["callbacks.unification.a=1", "callbacks.unification.gap_temperature=null"]  # the paper's similarity
 COUNTER = ["callbacks.unification.count_on=reward"]  # the paper's counter
 OFF, NO_GROWTH = ["callbacks.unification.enabled=false"], ["callbacks.growth.enabled=false"]
-A, GAP = "callbacks.unification.a=", "callbacks.unification.gap_temperature="
-TD_GROWTH = [
-    "callbacks.growth.coverage=1.0",
-    "callbacks.growth.error_factor=3",
-    "callbacks.growth.max_basis=16",
-]
+LR, T, GRID = "algo.kwargs.learning_rate=", "algo.kwargs.temperature=", "algo.policy_kwargs.grid="
+BETA, TH = "callbacks.unification.beta=", "callbacks.unification.threshold="
 # (config, label, overrides of the shipped config)
 VARIANTS = [
     ("ball_eq", "no unification (16 fixed Gaussians)", [*OFF, *NO_GROWTH]),
-    ("ball_eq", "no unification, T = 0.1", [*OFF, *NO_GROWTH, "algo.kwargs.temperature=0.1"]),
-    ("ball_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
-    ("ball_eq", "paper similarity, per-episode counter", [*PAPER, *NO_GROWTH]),
-    ("ball_eq", "a = 1, gap temperature 0.1", [f"{A}1", *NO_GROWTH, f"{GAP}0.1"]),
-    ("ball_eq", "a = 20, gap temperature 0.1", [f"{A}20", *NO_GROWTH, f"{GAP}0.1"]),
-    ("ball_eq", "a = 50, gap temperature 0.3", [f"{GAP}0.3", *NO_GROWTH]),
-    ("ball_eq", "a = 50, gap temperature 0.5 (shipped), no growth", NO_GROWTH),
-    ("ball_eq", "a = 80, gap temperature 0.5", [f"{A}80", *NO_GROWTH]),
-    ("ball_eq", "shipped, growth also on TD error (coverage 1, 3 x RMS)", TD_GROWTH),
+    ("ball_eq", "no unification, T = 0.1", [*OFF, *NO_GROWTH, f"{T}0.1"]),
+    ("ball_eq", "paper similarity and counter", [*PAPER, *COUNTER]),
+    ("ball_eq", "previous shipped (alpha 0.25, beta 0.1, th 0.25)", [f"{LR}0.25", f"{BETA}0.1", f"{TH}0.25"]),
+    ("ball_eq", "alpha 0.25", [f"{LR}0.25"]),
+    ("ball_eq", "alpha 0.5", [f"{LR}0.5"]),
+    ("ball_eq", "beta 0.1, th 0.25 (the goalie's)", [f"{BETA}0.1", f"{TH}0.25"]),
+    ("ball_eq", "th 0.25", [f"{TH}0.25"]),
+    ("ball_eq", "5 x 4 grid", [f"{GRID}[5,4]"]),
+    ("ball_eq", "T = 0.005", [f"{T}0.005"]),
+    ("ball_eq", "gamma 0.95", ["algo.kwargs.gamma=0.95"]),
     ("ball_eq", "shipped", []),
     ("goalie_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
-    ("goalie_eq", "paper similarity, per-episode counter", [*PAPER, *NO_GROWTH]),
-    ("goalie_eq", "shipped, paper counter (reward)", COUNTER),
+    ("goalie_eq", "shipped, beta 0.05, th 0.2 (the ball's)", [f"{BETA}0.05", f"{TH}0.2"]),
     ("goalie_eq", "shipped", []),
 ]
 QUIET = ["logging.progress_bar=false", "callbacks.checkpoint.enabled=false", "logging.tensorboard=false"]
@@ -55,7 +51,7 @@ QUIET = ["logging.progress_bar=false", "callbacks.checkpoint.enabled=false", "lo
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path, default=Path("results/self_org/screening.md"))
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--log-dir", type=Path, default=Path("runs/screen_self_org"))
     args = parser.parse_args()
     lines = [

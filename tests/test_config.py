@@ -67,12 +67,12 @@ def test_default_config_is_ball_eq_with_the_papers_parameters() -> None:
     assert config.name == "ball_eq"
     assert config.env.id == "eqsb3/BallChase-v0"
     assert config.algo.name == "eq"
-    # the paper's alpha and gamma; T on the scale of the normalized values (README, "Self-organization")
-    assert config.algo.kwargs == {"learning_rate": 0.25, "gamma": 0.99, "temperature": 0.01}
+    # the paper's gamma; alpha and T chosen by the self-organization screen (README, "Self-organization")
+    assert config.algo.kwargs == {"learning_rate": 0.75, "gamma": 0.99, "temperature": 0.01}
     assert config.algo.policy_kwargs["basis"] == "gaussian"
     assert "grid" not in config.algo.policy_kwargs  # the default grid; none on infinite bounds
     uni = config.callbacks.unification
-    assert (uni.enabled, uni.b, uni.beta, uni.threshold) == (True, 0.5, 0.1, 0.25)
+    assert (uni.enabled, uni.b, uni.beta, uni.threshold) == (True, 0.5, 0.05, 0.2)
     # the size is the criterion's: no floor; scale-free similarity and counter; growth
     assert uni.min_basis == 1 and uni.gap_temperature is not None and uni.count_on == "episode"
     assert config.callbacks.growth.enabled is True

@@ -1,9 +1,10 @@
 # EQ-learning on the ball-chasing task (paper, section 3), the project's one coherent EQ:
-# the paper's alpha, gamma, b, beta, th and eq. 23 read as value-preserving, with what makes
-# its greedy policy and its Boltzmann rule work and its size found by the criterion, not a
-# floor: the normalized output, optimistic initial values, T = 0.01 (the scale of the
-# normalized values' action gaps), a scale-free similarity (the K-L term at a temperature
-# tied to the value gaps, counted per episode) and growth where states are poorly covered.
+# the paper's gamma and b and eq. 23 read as value-preserving, with what makes its greedy
+# policy and its Boltzmann rule work and its size found by the criterion, not a floor: the
+# normalized output, optimistic initial values, T = 0.01 (the scale of the normalized values'
+# action gaps), alpha = 0.75 (faster learning within 400 trials), a scale-free similarity (the
+# K-L term at a temperature tied to the value gaps, counted per episode, summed at beta = 0.05
+# and merged above th = 0.2) and growth where states are poorly covered.
 # No hand-placed centres: the grid is the default (4 per finite axis), and on a space with
 # infinite bounds (--set env.id=CartPole-v1) the basis starts empty and grows.
 # The paper-faithful variant is ball_eq_paper.yaml. README: "Self-organization".
@@ -16,7 +17,7 @@ algo:
   name: eq                      # eq | dqn | ppo | a2c | qrdqn | module:Class
   policy: RBFPolicy             # EQ's radial-basis-function network (eq. 3)
   kwargs:
-    learning_rate: 0.25         # alpha (eq. 10)
+    learning_rate: 0.75         # alpha (eq. 10); the paper's 0.25 learns too slowly (results/self_org/screening.md)
     gamma: 0.99                 # discount (eq. 9)
     temperature: 0.01           # T of the Boltzmann rule (eq. 27), on the normalized values' scale
   policy_kwargs:
@@ -31,8 +32,8 @@ callbacks:
     enabled: true               # merge similar basis functions (eqs. 12-23)
     a: 50.0                     # weight of the K-L term (eq. 16), at the gap temperature below
     b: 0.5                      # weight of the Mahalanobis term (eq. 16)
-    beta: 0.1                   # summation rate of S (eq. 18)
-    threshold: 0.25             # th: merge a pair when S_nm > th
+    beta: 0.05                  # summation rate of S (eq. 18), per episode: merges wait for learned values
+    threshold: 0.2              # th: merge a pair when S_nm > th (with beta 0.05: 6-10 functions, screen)
     gap_temperature: 0.5        # the K-L term's T = 0.5 x the mean action-value gap (scale-free)
     count_on: episode           # S advances once per episode, however often the task rewards
   growth:
