@@ -37,7 +37,7 @@ SHIPPED = (
     *(
         f"{task}_{algo}"
         for task in ("mountaincar", "cartpole", "acrobot")
-        for algo in ("dqn", "qrdqn", "ppo")
+        for algo in ("eq", "dqn", "qrdqn", "ppo")
     ),
 )
 

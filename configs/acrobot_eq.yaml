@@ -1,0 +1,1 @@
+../eqsb3/configs/acrobot_eq.yaml

@@ -1,0 +1,1 @@
+../eqsb3/configs/cartpole_eq.yaml

@@ -1,0 +1,1 @@
+../eqsb3/configs/compare_classic.yaml

@@ -1,0 +1,1 @@
+../eqsb3/configs/mountaincar_eq.yaml

@@ -1,0 +1,43 @@
+# The classic-control benchmark (issue 11; python -m eqsb3.sweep --config compare_classic):
+# per Gymnasium task, EQ; tabular Q-learning on a fixed grid (EQ's own config with a
+# rectangular basis, no growth, no unification: the same trainer and update rule); SB3's
+# DQN, sb3-contrib's QR-DQN (pip install ".[contrib]") and SB3's PPO with RL Baselines3
+# Zoo's tuned hyperparameters. 5 seeds each; every cell is an ordinary trainer run with its
+# config's own budget: EQ 100k steps on MountainCar (the no-collapse check), 50k on
+# CartPole and Acrobot; DQN and QR-DQN the Zoo's (120k, 50k, 100k); PPO 200k on MountainCar
+# and Acrobot (the Zoo's 1M is more than this benchmark affords), the Zoo's 100k on
+# CartPole. Every cell is evaluated the same way: greedy mean return over the same 100
+# episodes (seed 50000) every 5k env steps. Output: runs/compare_classic/.
+name: compare_classic
+configs:
+  - mountaincar_eq
+  - config: mountaincar_eq              # 8 x 8 cells
+    label: mountaincar_qlearning
+    set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
+          callbacks.unification.enabled: false}
+  - mountaincar_dqn
+  - mountaincar_qrdqn
+  - mountaincar_ppo
+  - cartpole_eq
+  - config: cartpole_eq                 # 3 x 3 x 6 x 6 cells over the region CartPole stays in
+    label: cartpole_qlearning
+    set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
+          callbacks.unification.enabled: false, algo.policy_kwargs.grid: [3, 3, 6, 6],
+          algo.policy_kwargs.grid_bounds: [[-2.4, -3.0, -0.21, -3.5], [2.4, 3.0, 0.21, 3.5]]}
+  - cartpole_dqn
+  - cartpole_qrdqn
+  - cartpole_ppo
+  - acrobot_eq
+  - config: acrobot_eq                  # 3 x 3 x 3 x 3 x 4 x 4 cells over the whole space
+    label: acrobot_qlearning
+    set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
+          callbacks.unification.enabled: false, algo.policy_kwargs.centers: null,
+          algo.policy_kwargs.grid: [3, 3, 3, 3, 4, 4]}
+  - acrobot_dqn
+  - acrobot_qrdqn
+  - acrobot_ppo
+seeds: [0, 1, 2, 3, 4]          # every cell runs once per seed
+set: {}                         # every config carries its own budget, evaluation and checkpoints
+plot: true                      # learning curves and the final-metrics table at the end
+report:                         # first step at which the greedy mean return reaches these
+  thresholds: {MountainCar-v0: -110, CartPole-v1: 475, Acrobot-v1: -100}
