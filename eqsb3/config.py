@@ -407,21 +407,17 @@ def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
 
 def algo_kwargs(config: Config) -> dict[str, Any]:
     """A copy of ``algo.kwargs`` with RL Zoo's ``lin_<x>`` schedule strings as SB3 schedules
-    from x down to 0 (raises :class:`ConfigError` on another string)."""
+    from x down to 0 (raises :class:`ConfigError` on ``lin_`` without a number)."""
     from stable_baselines3.common.utils import LinearSchedule
 
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
-        if isinstance(kwargs.get(key), str):
-            kind, _, start = kwargs[key].partition("_")
+        if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
             try:
-                assert kind == "lin"
-                kwargs[key] = LinearSchedule(float(start), 0.0, 1.0)
-            except (AssertionError, ValueError):
+                kwargs[key] = LinearSchedule(float(kwargs[key][4:]), 0.0, 1.0)
+            except ValueError:
                 found = f"found {kwargs[key]!r}"
-                raise ConfigError(
-                    f"algo.kwargs.{key}", f"expected a number or lin_<number>, {found}"
-                ) from None
+                raise ConfigError(f"algo.kwargs.{key}", f"expected lin_<number>, {found}") from None
     return kwargs
 
 

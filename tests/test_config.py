@@ -384,8 +384,8 @@ CLI_ERRORS = {
         "env.normalize.norm_ob: expected an argument of VecNormalize (did you mean 'norm_obs'?)",
     ),
     "not a schedule": (
-        ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=cos_0.2")],
-        "algo.kwargs.clip_range: expected a number or lin_<number>, found 'cos_0.2'",
+        ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=lin_fast")],
+        "algo.kwargs.clip_range: expected lin_<number>, found 'lin_fast'",
     ),
     "rejected by a callback": (
         ["--config", "ball_eq", *sets("callbacks.unification.temperature=-1")],

@@ -3,10 +3,12 @@
 # velocities) would need 4^6 = 4096 functions at the default 4 per axis; instead the basis
 # starts empty (`centers: []`) and growth places a Gaussian where the visited state is more
 # than 1.55 standard deviations from every centre (coverage 0.3; the first one's std per
-# axis from growth.width; each later one takes its nearest neighbour's). Normalized output,
-# initial values 0 (optimistic: every return is negative), T = 1.0 (T = 0.1 explored too
-# little: measured). No unification. Goal: greedy mean return >= -100 within 50k steps
-# (issue 11). Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
+# axis from growth.width; each later one takes its nearest neighbour's; about 640 at 50k).
+# Normalized output, initial values 0 (optimistic: every return is negative), T = 3
+# (measured, 3 seeds, greedy at 50k: T = 0.1 -204 / -217 / -190, T = 1 -158 / -145 / -140,
+# T = 3 -121 / -131 / -119, T = 5 and 10 no better). No unification. Issue 11's target,
+# greedy mean return >= -100 within 50k steps, is NOT met: best -100.4 (seed 0, 35k).
+# Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
 env:
   id: Acrobot-v1
   n_envs: 1
@@ -16,7 +18,7 @@ algo:
   kwargs:
     learning_rate: 0.25         # alpha (eq. 10)
     gamma: 0.99                 # discount (eq. 9), the Zoo's DQN's
-    temperature: 1.0            # T of the Boltzmann rule (eq. 27)
+    temperature: 3.0            # T of the Boltzmann rule (eq. 27)
   policy_kwargs:
     basis: gaussian
     centers: []                 # start empty: growth places every function

@@ -4,8 +4,10 @@
 # `coverage`, its width per axis from growth.width while the basis is empty, the
 # nearest neighbour's afterwards). Normalized output; optimistic initial values of
 # 100 = 1 / (1 - gamma), the most a reward of 1 per step can be worth; T = 1.0, the scale
-# of the action gaps of those values (T = 0.1 learned as fast but forgot more, measured).
-# No unification. Goal: greedy mean return >= 475 within 50k steps (issue 11).
+# of the action gaps of those values. No unification. Issue 11's target, greedy mean return
+# >= 475 within 50k steps, is met on 3 of 3 seeds: first at 5k / 15k / 10k, 276 / 500 / 500
+# at 50k, 93 / 91 / 112 functions (T = 0.1: first at 35k / 15k / 5k, 298 / 403 / 500 at
+# 50k; T = 2 as T = 1).
 # Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
 env:
   id: CartPole-v1
