@@ -2,12 +2,14 @@
 # per Gymnasium task, EQ; tabular Q-learning on a fixed grid (EQ's own config with a
 # rectangular basis, no growth, no unification: the same trainer and update rule); SB3's
 # DQN, sb3-contrib's QR-DQN (pip install ".[contrib]") and SB3's PPO with RL Baselines3
-# Zoo's tuned hyperparameters. 5 seeds each; every cell is an ordinary trainer run with its
-# config's own budget: EQ 100k steps on MountainCar (the no-collapse check), 50k on
-# CartPole and Acrobot; DQN and QR-DQN the Zoo's (120k, 50k, 100k); PPO 200k on MountainCar
-# and Acrobot (the Zoo's 1M is more than this benchmark affords), the Zoo's 100k on
-# CartPole. Every cell is evaluated the same way: greedy mean return over the same 100
-# episodes (seed 50000) every 5k env steps. Output: runs/compare_classic/.
+# Zoo's tuned hyperparameters. 5 seeds each; every cell is an ordinary trainer run: EQ with
+# its config's budget, 100k steps on MountainCar (the no-collapse check), 50k on CartPole
+# and Acrobot; DQN and QR-DQN the Zoo's 120k on MountainCar and 50k on CartPole, but 50k
+# on Acrobot (the Zoo's 100k halved: the threshold comparison is within 50k, and a
+# DQN step costs ~100x an EQ step here); PPO 100k on MountainCar and Acrobot (the Zoo's
+# 1M is more than this benchmark affords), the Zoo's 100k on CartPole. Every cell is
+# evaluated the same way: greedy mean return over the same 100 episodes (seed 50000) every
+# 5k env steps. Output: runs/compare_classic/.
 name: compare_classic
 configs:
   - mountaincar_eq
@@ -17,7 +19,7 @@ configs:
           callbacks.unification.enabled: false}
   - mountaincar_dqn
   - mountaincar_qrdqn
-  - mountaincar_ppo
+  - {config: mountaincar_ppo, set: {budget.n_timesteps: 100000}}   # the benchmark's budget
   - cartpole_eq
   - config: cartpole_eq                 # 3 x 3 x 6 x 6 cells over the region CartPole stays in
     label: cartpole_qlearning
@@ -33,9 +35,9 @@ configs:
     set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
           callbacks.unification.enabled: false, algo.policy_kwargs.centers: null,
           algo.policy_kwargs.grid: [3, 3, 3, 3, 4, 4]}
-  - acrobot_dqn
-  - acrobot_qrdqn
-  - acrobot_ppo
+  - {config: acrobot_dqn, set: {budget.n_timesteps: 50000}}        # the benchmark's budget
+  - {config: acrobot_qrdqn, set: {budget.n_timesteps: 50000}}
+  - {config: acrobot_ppo, set: {budget.n_timesteps: 100000}}       # the benchmark's budget
 seeds: [0, 1, 2, 3, 4]          # every cell runs once per seed
 set: {}                         # every config carries its own budget, evaluation and checkpoints
 plot: true                      # learning curves and the final-metrics table at the end
