@@ -27,6 +27,7 @@ COUNTER = ["callbacks.unification.count_on=reward"]  # the paper's counter
 OFF, NO_GROWTH = ["callbacks.unification.enabled=false"], ["callbacks.growth.enabled=false"]
 LR, T, GRID = "algo.kwargs.learning_rate=", "algo.kwargs.temperature=", "algo.policy_kwargs.grid="
 BETA, TH = "callbacks.unification.beta=", "callbacks.unification.threshold="
+SAME = ["callbacks.unification.same_greedy=true"]  # merge only pairs that share the greedy action
 # (config, label, overrides of the shipped config)
 VARIANTS = [
     ("ball_eq", "no unification (16 fixed Gaussians)", [*OFF, *NO_GROWTH]),
@@ -41,9 +42,15 @@ VARIANTS = [
     ("ball_eq", "T = 0.005", [f"{T}0.005"]),
     ("ball_eq", "gamma 0.95", ["algo.kwargs.gamma=0.95"]),
     ("ball_eq", "shipped", []),
+    ("ball_eq", "same greedy", SAME),
+    ("ball_eq", "same greedy, th 0.15", [*SAME, f"{TH}0.15"]),
+    ("ball_eq", "same greedy, beta 0.1", [*SAME, f"{BETA}0.1"]),
+    ("ball_eq", "same greedy, beta 0.1, th 0.15", [*SAME, f"{BETA}0.1", f"{TH}0.15"]),
+    ("ball_eq", "same greedy, beta 0.1, th 0.25", [*SAME, f"{BETA}0.1", f"{TH}0.25"]),
     ("goalie_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
     ("goalie_eq", "shipped, beta 0.05, th 0.2 (the ball's)", [f"{BETA}0.05", f"{TH}0.2"]),
     ("goalie_eq", "shipped", []),
+    ("goalie_eq", "shipped, same greedy", SAME),
 ]
 QUIET = ["logging.progress_bar=false", "callbacks.checkpoint.enabled=false", "logging.tensorboard=false"]
 
@@ -52,13 +59,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path, default=Path("results/self_org/screening.md"))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument(
+        "--only", nargs="+", metavar="LABEL", help="run only the variants with these labels (default: all)"
+    )
     parser.add_argument("--log-dir", type=Path, default=Path("runs/screen_self_org"))
     args = parser.parse_args()
     lines = [
         "| config | variant | greedy (per seed) | Boltzmann (per seed) | final basis | goalie: by angle |"
     ]
     lines.append("| --- | --- | --- | --- | --- | --- |")
-    for name, label, sets in VARIANTS:
+    variants = [v for v in VARIANTS if args.only is None or v[1] in args.only]
+    if args.only is not None and len(variants) == 0:
+        parser.error(f"no variant is labelled {args.only}")
+    for name, label, sets in variants:
         goalie, n_basis, patterns = name.startswith("goalie"), [], []
         values: dict[str, list[float]] = {"greedy": [], "stochastic": []}
         for seed in args.seeds:
