@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import io
+import shlex
+import sys
 from contextlib import redirect_stdout
 from pathlib import Path
 
@@ -47,6 +49,12 @@ VARIANTS = [
     ("ball_eq", "same greedy, beta 0.1", [*SAME, f"{BETA}0.1"]),
     ("ball_eq", "same greedy, beta 0.1, th 0.15", [*SAME, f"{BETA}0.1", f"{TH}0.15"]),
     ("ball_eq", "same greedy, beta 0.1, th 0.25", [*SAME, f"{BETA}0.1", f"{TH}0.25"]),
+    ("ball_eq", "same greedy, beta 0.1, th 0.175", [*SAME, f"{BETA}0.1", f"{TH}0.175"]),
+    ("ball_eq", "same greedy, beta 0.1, th 0.225", [*SAME, f"{BETA}0.1", f"{TH}0.225"]),
+    ("ball_eq", "same greedy, beta 0.075", [*SAME, f"{BETA}0.075"]),
+    ("ball_eq", "same greedy, beta 0.075, th 0.175", [*SAME, f"{BETA}0.075", f"{TH}0.175"]),
+    ("ball_eq", "same greedy, th 0.175", [*SAME, f"{TH}0.175"]),
+    ("ball_eq", "same greedy, th 0.25", [*SAME, f"{TH}0.25"]),
     ("goalie_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
     ("goalie_eq", "shipped, beta 0.05, th 0.2 (the ball's)", [f"{BETA}0.05", f"{TH}0.2"]),
     ("goalie_eq", "shipped", []),
@@ -95,7 +103,7 @@ def main() -> None:
         lines.append(f"| {name} | {label} | {greedy} | {boltz} | {n_basis} | {' '.join(patterns)} |")
         print(lines[-1], flush=True)
     head = "# Self-organization screen\n\n```\n"
-    head += f"python scripts/screen_self_org.py --output {args.output}\n```\n\nCommit {git_state()[0]}; "
+    head += f"python {shlex.join(sys.argv)}\n```\n\nCommit {git_state()[0]}; "
     head += (
         f"seeds {args.seeds}; 100 placements after the last trial (ball: 400, goalie: 300); goalie letters "
     )
