@@ -113,7 +113,6 @@ class UnificationConfig:
     min_basis: int = 1  #: never merge below this many basis functions
     temperature: float | None = None  #: ``T`` of the K-L term (eqs. 12-14); None: the policy's
     gap_temperature: float | None = None  #: that ``T`` as a multiple of the mean action-value gap
-    same_greedy: bool = False  #: merge only pairs whose centres share the greedy action (beyond the paper)
     log_figure: bool = True  #: draw ``eq/basis_allocation`` to TensorBoard
 
 

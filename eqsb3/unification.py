@@ -71,8 +71,6 @@ class UnificationCallback(BaseCallback):
         the centres (scale-free; exclusive with ``temperature``)
     :param growth: insert basis functions too (:class:`~eqsb3.growth.Growth`); ``None``: the
         paper (the basis only shrinks)
-    :param same_greedy: only merge pairs whose centres have the same greedy action (the
-        paper: any pair)
     :param merge: merge pairs (the paper); ``False`` with ``growth`` grows only
     :param log_figure: draw the basis allocation to TensorBoard
     :param verbose: 1 prints every merge
@@ -94,7 +92,6 @@ class UnificationCallback(BaseCallback):
         temperature: float | None = None,
         gap_temperature: float | None = None,
         growth: Growth | None = None,
-        same_greedy: bool = False,
         merge: bool = True,
         log_figure: bool = True,
         verbose: int = 0,
@@ -121,7 +118,6 @@ class UnificationCallback(BaseCallback):
             raise ValueError("give temperature or gap_temperature, not both")
         self.gap_temperature = gap_temperature
         self.growth = growth
-        self.same_greedy = bool(same_greedy)
         self.merge_pairs = bool(merge)
         self.log_figure = log_figure
         #: the matrix S of eqs. 17-18, [n, m] = S_nm
@@ -233,11 +229,12 @@ class UnificationCallback(BaseCallback):
             return bf.value_gap_temperature(u_at_centers, self.gap_temperature)
         return self.model.policy.temperature if self.temperature is None else self.temperature
 
-    def center_values(self) -> np.ndarray:
-        """``U(mu_n, .)`` (eqs. 12-13 at the centres), shape (N, n_actions).
+    def similarities(self) -> np.ndarray:
+        """``s_n(m)`` (eq. 16) for the model's current basis, shape (N, N).
 
-        The activations at the centres depend on the basis only: they are computed once per
-        basis version (``policy.version``), and only the weights are applied at every call.
+        The activations at the centres and the centre-to-centre distances depend on the basis
+        only: they are computed once per basis version (``policy.version``), and only the
+        values ``U(mu_n, .)`` (the weights) are evaluated at every update.
         """
         policy = self.model.policy
         if self._basis_policy is not policy or self._basis_version != policy.version:
@@ -246,16 +243,7 @@ class UnificationCallback(BaseCallback):
             self._center_distances = bf.center_distances(policy.mu_np, policy.precisions)
             self._basis_policy, self._basis_version = policy, policy.version
         assert self._center_features is not None
-        return policy.utilities(*self._center_features)
-
-    def similarities(self, u: np.ndarray | None = None) -> np.ndarray:
-        """``s_n(m)`` (eq. 16) for the model's current basis, shape (N, N).
-
-        :param u: ``U(mu_n, .)`` if already computed (:meth:`center_values`)
-        """
-        policy = self.model.policy
-        if u is None:
-            u = self.center_values()
+        u = policy.utilities(*self._center_features)  # U(mu_n, .): eqs. 12-13 at the centres
         temperature = self.kl_temperature(u)
         return bf.similarity_matrix(
             policy.mu_np, policy.precisions, u, temperature, self.a, self.b, self._center_distances
@@ -268,20 +256,15 @@ class UnificationCallback(BaseCallback):
         """
         assert self.S is not None
         self._follow_basis()
-        u = self.center_values()
-        s = self.similarities(u)
+        s = self.similarities()
         keep = (1.0 - self.beta) ** ticks
         self.S = keep * self.S + (1.0 - keep) * s  # eq. 18 applied `ticks` times with the same s
         self.t += ticks
         n_basis = self.S.shape[0]
         if n_basis <= max(self.min_basis, 1):
             return False
-        candidates = self.S
-        if self.same_greedy:  # beyond the paper: pairs that disagree on the greedy action never merge
-            greedy = u.argmax(axis=1)
-            candidates = np.where(greedy[:, None] == greedy[None, :], self.S, -np.inf)
-        n, m = divmod(int(np.argmax(candidates)), n_basis)  # the row and column of the largest S_nm
-        if not candidates[n, m] > self.threshold:
+        n, m = divmod(int(np.argmax(self.S)), n_basis)  # the row and column of the largest S_nm
+        if not self.S[n, m] > self.threshold:
             return False
         self.merge(int(n), int(m))
         return True

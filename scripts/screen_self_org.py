@@ -29,7 +29,6 @@ COUNTER = ["callbacks.unification.count_on=reward"]  # the paper's counter
 OFF, NO_GROWTH = ["callbacks.unification.enabled=false"], ["callbacks.growth.enabled=false"]
 LR, T, GRID = "algo.kwargs.learning_rate=", "algo.kwargs.temperature=", "algo.policy_kwargs.grid="
 BETA, TH = "callbacks.unification.beta=", "callbacks.unification.threshold="
-SAME = ["callbacks.unification.same_greedy=true"]  # merge only pairs that share the greedy action
 # (config, label, overrides of the shipped config)
 VARIANTS = [
     ("ball_eq", "no unification (16 fixed Gaussians)", [*OFF, *NO_GROWTH]),
@@ -44,21 +43,9 @@ VARIANTS = [
     ("ball_eq", "T = 0.005", [f"{T}0.005"]),
     ("ball_eq", "gamma 0.95", ["algo.kwargs.gamma=0.95"]),
     ("ball_eq", "shipped", []),
-    ("ball_eq", "same greedy", SAME),
-    ("ball_eq", "same greedy, th 0.15", [*SAME, f"{TH}0.15"]),
-    ("ball_eq", "same greedy, beta 0.1", [*SAME, f"{BETA}0.1"]),
-    ("ball_eq", "same greedy, beta 0.1, th 0.15", [*SAME, f"{BETA}0.1", f"{TH}0.15"]),
-    ("ball_eq", "same greedy, beta 0.1, th 0.25", [*SAME, f"{BETA}0.1", f"{TH}0.25"]),
-    ("ball_eq", "same greedy, beta 0.1, th 0.175", [*SAME, f"{BETA}0.1", f"{TH}0.175"]),
-    ("ball_eq", "same greedy, beta 0.1, th 0.225", [*SAME, f"{BETA}0.1", f"{TH}0.225"]),
-    ("ball_eq", "same greedy, beta 0.075", [*SAME, f"{BETA}0.075"]),
-    ("ball_eq", "same greedy, beta 0.075, th 0.175", [*SAME, f"{BETA}0.075", f"{TH}0.175"]),
-    ("ball_eq", "same greedy, th 0.175", [*SAME, f"{TH}0.175"]),
-    ("ball_eq", "same greedy, th 0.25", [*SAME, f"{TH}0.25"]),
     ("goalie_eq", "paper similarity and counter", [*PAPER, *COUNTER, *NO_GROWTH]),
     ("goalie_eq", "shipped, beta 0.05, th 0.2 (the ball's)", [f"{BETA}0.05", f"{TH}0.2"]),
     ("goalie_eq", "shipped", []),
-    ("goalie_eq", "shipped, same greedy", SAME),
 ]
 QUIET = ["logging.progress_bar=false", "callbacks.checkpoint.enabled=false", "logging.tensorboard=false"]
 

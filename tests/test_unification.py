@@ -293,37 +293,6 @@ def test_four_gaussians_in_2d_merge_by_eqs_16_to_23(normalize_output: bool) -> N
     assert cb.S[0, 1] == pytest.approx(0.271 * s[2, 3], rel=1e-12)
 
 
-@pytest.mark.parametrize("same_greedy", [False, True])
-def test_same_greedy_skips_pairs_whose_greedy_actions_differ(same_greedy: bool) -> None:
-    # a = 0: s_n(m) = exp(-0.5 d_n^2(mu_m)) whatever the values (eq. 16), so _hand_s() holds;
-    # the largest are s_1(0) = 0.535, s_0(1) = 0.368, then s_1(2) = 0.197 (d_1^2(mu_2) = 3.25)
-    model, cb = _four_gaussians(threshold=0.015, weight_rule="preserve", same_greedy=same_greedy)
-    cb.a = 0.0
-    # W_n = 1 on one action only: f0 -> 0, f1 -> 1, f2 -> 1, f3 -> 2. At the centres (eq. 3)
-    # U(mu_0) = (1, B_1(mu_0) = 0.535, ~0), U(mu_1) = (0.368, 1 + e^-5, ~0),
-    # U(mu_2) = (~0, 1 + B_1(mu_2) = 1.197, e^-4.5), U(mu_3) = (~0, ~0.01, 1): greedy 0, 1, 1, 2
-    w = np.zeros((4, 5))
-    w[0, 0] = w[1, 1] = w[2, 1] = w[3, 2] = 1.0
-    model.policy.weights.copy_(th.tensor(w, dtype=th.float64))
-    assert cb.update()  # t = 1: S = 0.1 s; S_10 = 0.0535, S_01 = 0.0368, S_12 = 0.0197 > 0.015
-    centers = np.asarray(model.policy.centers)
-    if same_greedy:  # (1, 0) and (0, 1) disagree (1 vs 0): the pair is (1, 2), both greedy 1
-        # eq. 19: D = d_1^2(mu_2) + d_2^2(mu_1) = 3.25 + 10; mu_new = (10 mu_1 + 3.25 mu_2) / D
-        mu_new = (10 * np.array([1.0, 1.0]) + 3.25 * np.array([4.0, 0.0])) / 13.25
-        np.testing.assert_allclose(centers, [[0, 0], [4, 3], mu_new], rtol=1e-12)
-    else:  # the paper: the largest S, (1, 0); mu_new = (8/13, 8/13) as above
-        np.testing.assert_allclose(centers, [[4, 0], [4, 3], [8 / 13, 8 / 13]], rtol=1e-12)
-
-
-def test_same_greedy_never_merges_when_every_pair_disagrees() -> None:
-    model, cb = _four_gaussians(threshold=0.015, same_greedy=True)
-    cb.a = 0.0
-    model.policy.weights.copy_(th.tensor(np.eye(4, 5), dtype=th.float64))  # greedy 0, 1, 2, 3
-    assert not cb.update() and not cb.update()
-    assert model.policy.n_basis == 4
-    np.testing.assert_allclose(cb.S, 0.19 * _hand_s(), rtol=1e-12)  # S still sums every pair (eq. 18)
-
-
 def test_paper_weight_rule_adds_the_weights() -> None:
     model, cb = _four_gaussians(threshold=0.09, weight_rule="paper")
     cb.update()
