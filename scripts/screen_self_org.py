@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import io
+import shlex
+import sys
 from contextlib import redirect_stdout
 from pathlib import Path
 
@@ -52,13 +54,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path, default=Path("results/self_org/screening.md"))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument(
+        "--only", nargs="+", metavar="LABEL", help="run only the variants with these labels (default: all)"
+    )
     parser.add_argument("--log-dir", type=Path, default=Path("runs/screen_self_org"))
     args = parser.parse_args()
     lines = [
         "| config | variant | greedy (per seed) | Boltzmann (per seed) | final basis | goalie: by angle |"
     ]
     lines.append("| --- | --- | --- | --- | --- | --- |")
-    for name, label, sets in VARIANTS:
+    variants = [v for v in VARIANTS if args.only is None or v[1] in args.only]
+    if args.only is not None and len(variants) == 0:
+        parser.error(f"no variant is labelled {args.only}")
+    for name, label, sets in variants:
         goalie, n_basis, patterns = name.startswith("goalie"), [], []
         values: dict[str, list[float]] = {"greedy": [], "stochastic": []}
         for seed in args.seeds:
@@ -82,7 +90,7 @@ def main() -> None:
         lines.append(f"| {name} | {label} | {greedy} | {boltz} | {n_basis} | {' '.join(patterns)} |")
         print(lines[-1], flush=True)
     head = "# Self-organization screen\n\n```\n"
-    head += f"python scripts/screen_self_org.py --output {args.output}\n```\n\nCommit {git_state()[0]}; "
+    head += f"python {shlex.join(sys.argv)}\n```\n\nCommit {git_state()[0]}; "
     head += (
         f"seeds {args.seeds}; 100 placements after the last trial (ball: 400, goalie: 300); goalie letters "
     )
