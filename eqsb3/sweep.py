@@ -733,11 +733,9 @@ def locked_sweep(
         finished += 1
         steps = {r: record.get(f"{r}_mean_steps_to_goal") for r in RULES}
         metrics = ", ".join(f"{r} {v:.1f}" for r, v in steps.items() if v is not None)
-        detail = (
-            f": {record['error']}"
-            if record.get("error")
-            else f" ({metrics} steps to the goal)" * bool(metrics)
-        )
+        goal = any(record.get(f"{r}_success_rate") is not None for r in RULES)  # else: no goal
+        detail = f" ({metrics} steps {'to the goal' if goal else 'an episode'})" * bool(metrics)
+        detail = f": {record['error']}" if record.get("error") else detail
         say(f"[{finished}/{len(todo)}] {job.key} {record['status']}{detail}")
         write_summary(sweep_dir, plan, records, info)
 
