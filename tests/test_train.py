@@ -296,11 +296,16 @@ def test_a_ctrl_c_during_a_checkpoint_waits_for_it() -> None:
     from eqsb3.io import deferred_sigint
 
     done = []
-    with pytest.raises(KeyboardInterrupt), deferred_sigint():
-        signal.raise_signal(signal.SIGINT)
-        done.append("still saving")
-    assert done == ["still saving"]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # Python's own handler, also where the shell ignores SIGINT (a background job: pytest &)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt), deferred_sigint():
+            signal.raise_signal(signal.SIGINT)
+            done.append("still saving")
+        assert done == ["still saving"]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_resume_picks_the_newest_complete_checkpoint(tmp_path: Path) -> None:
