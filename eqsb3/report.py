@@ -470,6 +470,7 @@ def report_thresholds(runs: Sequence[RunInfo], spec: ReportConfig, out: Path, ti
     steps to the threshold over the seeds that reached it), the greedy return against env steps
     (``greedy_curves.png`` / ``.csv``, a panel per env) and EQ's basis count (``basis_curves.png``)."""
     table, curves, per_run, panels, basis, thresholds = [], [], [], [], [], spec.thresholds
+    seen: dict[str, list[float]] = {}  # every greedy return per env: the bands are clipped to their range
     for group, members in by_group(runs).items():
         env = str(members[0].status.get("env"))
         head = {"group": group, "algo": members[0].status.get("algo"), "env": env}
@@ -482,6 +483,7 @@ def report_thresholds(runs: Sequence[RunInfo], spec: ReportConfig, out: Path, ti
         points: dict[int, list[dict[str, float]]] = {}
         for r in (r for greedy, _ in done for r in greedy):
             points.setdefault(r["timesteps"], []).append({"mean_reward": r["mean_reward"]})
+            seen.setdefault(env, []).append(r["mean_reward"])
         curves += [stats_of(v, group=group, env=env, timesteps=t) for t, v in sorted(points.items())]
     for env in dict.fromkeys(r["env"] for r in table):
         groups = [r["group"] for r in table if r["env"] == env]
@@ -489,7 +491,10 @@ def report_thresholds(runs: Sequence[RunInfo], spec: ReportConfig, out: Path, ti
         series = [
             rows_series(curves, g, "mean_reward", "timesteps", color=spec.colors.get(g)) for g in groups
         ]
-        panels.append(Panel(env, "env steps", "greedy mean return", series, refs, (None, None)))
+        low, high = min(seen.get(env, [0.0])), max(seen.get(env, [1.0]))
+        margin = 0.05 * (high - low or 1.0)
+        ylim = (low - margin, high + margin)
+        panels.append(Panel(env, "env steps", "greedy mean return", series, refs, ylim))
         counts = [(g, *training_curve([r for r in runs if r.group == g], "eq/n_basis")) for g in groups]
         series = [
             Series(f"{g} (n={n})", x, m, h, spec.colors.get(g), None) for g, x, m, h, n in counts if len(x)
