@@ -14,6 +14,7 @@ import dataclasses
 import importlib
 import importlib.resources
 import inspect
+import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +28,7 @@ from eqsb3.schema import (
     check_folder_name,
     check_positive,
     check_seeds,
+    convert,
     dump_yaml,
     one_line,
     read_yaml,
@@ -478,6 +480,11 @@ def check_config(config: Config) -> Config:
     _check_kwargs("algo.kwargs", algo_cls, algo_kwargs(config), skip=())
     if (normalize := vec_normalize_kwargs(config)) is not None:
         _check_kwargs("env.normalize", VecNormalize, normalize, skip=("venv",))
+        hints = typing.get_type_hints(VecNormalize.__init__)
+        normalize = {k: convert(v, hints.get(k, Any), f"env.normalize.{k}") for k, v in normalize.items()}
+        if issubclass(algo_cls, EQ) and normalize.get("norm_obs", True):
+            found = "found norm_obs (EQ's basis covers the raw observation space)"
+            raise ConfigError("env.normalize", f"expected false or {{norm_obs: false}} with EQ, {found}")
         if conditions:
             found = "found robustness conditions (they evaluate without the statistics)"
             raise ConfigError("callbacks.evaluation.conditions", f"expected none with env.normalize, {found}")

@@ -289,6 +289,11 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [cell {key}]") from None
             cells.append(Cell(key, name, label, entry.config, varied, seed, to_dict(config)))
+    envs = sorted({c.config["env"]["id"] for c in cells})
+    for env in spec.report.thresholds:
+        if env not in envs:
+            expected = f"expected the env id of a cell ({', '.join(envs)})"
+            raise ConfigError(f"report.thresholds.{env}", f"{expected}, found another")
     return SweepPlan(name=str(spec.name), spec=spec, cells=cells, source=source)
 
 

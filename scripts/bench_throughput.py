@@ -14,6 +14,8 @@ Usage: ``python scripts/bench_throughput.py [--steps 20000] [--repeats 3] [--out
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import statistics
 import sys
 import time
@@ -62,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--output", type=Path, default=None, help="write a markdown table here")
     args = parser.parse_args(argv)
     th.set_num_threads(1)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan  # the machine's other work
 
     def vec(n: int = 1) -> Any:
         return make_vec_env(args.env, n_envs=n, seed=0)
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [f"# Throughput on {args.env} (median of {args.repeats}, env steps/s)", ""]
     lines += [
         f"Command: `python scripts/bench_throughput.py --steps {args.steps} --repeats {args.repeats}"
-        f" --dqn-steps {args.dqn_steps}`",
+        f" --dqn-steps {args.dqn_steps}`; load average {load:.1f} (1 min) before the measurement",
         "",
         *md_table(
             ["loop", "steps/s (wall)", "steps/s (CPU)"],

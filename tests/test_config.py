@@ -341,6 +341,15 @@ def test_zoo_normalize_and_schedules() -> None:
     conditions = "callbacks.evaluation.conditions={heavy: {goal_velocity: 0.1}}"
     text = error_of(check_config, load_config("mountaincar_ppo", overrides=[conditions]))
     assert text.startswith("callbacks.evaluation.conditions: expected none with env.normalize")
+    for value, message in (
+        ("gamma=abc", "gamma: expected a number"),
+        ("norm_obs=maybe", "norm_obs: expected true"),
+    ):
+        text = error_of(check_config, load_config("cartpole_ppo", overrides=[f"env.normalize.{value}"]))
+        assert text.startswith(f"env.normalize.{message}")
+    text = error_of(check_config, load_config("mountaincar_eq", overrides=["env.normalize=true"]))
+    assert text.startswith("env.normalize: expected false or {norm_obs: false} with EQ")
+    check_config(load_config("mountaincar_eq", overrides=["env.normalize={norm_obs: false}"]))
     kwargs = algo_kwargs(load_config("cartpole_ppo"))  # the Zoo's lin_0.001: 0.001 x progress remaining
     assert [kwargs["learning_rate"](p) for p in (1.0, 0.25, 0.0)] == pytest.approx([0.001, 0.00025, 0.0])
     assert kwargs["clip_range"](0.5) == pytest.approx(0.1)

@@ -293,6 +293,11 @@ def write_sweep(tmp_path: Path, data: dict[str, Any]) -> str:
             "report.thresholds.CartPole-v1",
             "number",
         ),
+        (
+            {"configs": ["ball_eq"], "report": {"thresholds": {"MountainCr-v0": -110}}},
+            "report.thresholds.MountainCr-v0",
+            "the env id of a cell (eqsb3/BallChase-v0)",
+        ),
     ],
 )
 def test_config_errors_are_one_line_before_anything_runs(

@@ -6,8 +6,8 @@
 # its config's budget, 100k steps on MountainCar (the no-collapse check), 50k on CartPole
 # and Acrobot; DQN and QR-DQN the Zoo's 120k on MountainCar and 50k on CartPole, but 50k
 # on Acrobot (the Zoo's 100k halved: the threshold comparison is within 50k, and a
-# DQN step costs ~100x an EQ step here); PPO 100k on MountainCar and Acrobot (the Zoo's
-# 1M is more than this benchmark affords), the Zoo's 100k on CartPole. Every cell is
+# DQN step costs ~100x an EQ step here); PPO its configs' 100k on MountainCar and Acrobot
+# (the Zoo's 1M is more than this benchmark affords), the Zoo's 100k on CartPole. Every cell is
 # evaluated the same way: greedy mean return over the same 100 episodes (seed 50000) every
 # 5k env steps. Output: runs/compare_classic/.
 name: compare_classic
@@ -19,7 +19,7 @@ configs:
           callbacks.unification.enabled: false}
   - mountaincar_dqn
   - mountaincar_qrdqn
-  - {config: mountaincar_ppo, set: {budget.n_timesteps: 100000}}   # the benchmark's budget
+  - mountaincar_ppo
   - cartpole_eq
   - config: cartpole_eq                 # 3 x 3 x 6 x 6 cells over the region CartPole stays in
     label: cartpole_qlearning
@@ -37,7 +37,7 @@ configs:
           algo.policy_kwargs.grid: [3, 3, 3, 3, 4, 4]}
   - {config: acrobot_dqn, set: {budget.n_timesteps: 50000}}        # the benchmark's budget
   - {config: acrobot_qrdqn, set: {budget.n_timesteps: 50000}}
-  - {config: acrobot_ppo, set: {budget.n_timesteps: 100000}}       # the benchmark's budget
+  - acrobot_ppo
 seeds: [0, 1, 2, 3, 4]          # every cell runs once per seed
 set: {}                         # every config carries its own budget, evaluation and checkpoints
 plot: true                      # learning curves and the final-metrics table at the end

@@ -2,7 +2,7 @@
 # tuned hyperparameters of RL Baselines3 Zoo hyperparams/ppo.yml, entry MountainCar-v0
 # (DLR-RM/rl-baselines3-zoo at commit 22e3ff2), its `normalize: true` as env.normalize
 # (VecNormalize of observations and rewards, gamma from algo.kwargs; saved as vecnormalize.pkl).
-# Budget: the Zoo trains 1e6 steps; this benchmark affords 200k (see budget below).
+# Budget: the Zoo trains 1e6 steps; this benchmark affords 100k (see budget below).
 # Goal: greedy mean return >= -110.
 # Evaluated greedily on 100 episodes every 5k steps.
 env:
@@ -19,7 +19,7 @@ algo:
     n_epochs: 4
     ent_coef: 0.0
 budget:
-  n_timesteps: 200000          # the Zoo's n_timesteps is 1000000; 200k is what this benchmark affords
+  n_timesteps: 100000          # the Zoo's n_timesteps is 1000000; 100k is what this benchmark affords
   n_episodes: null
 seeds: [0]
 callbacks:
