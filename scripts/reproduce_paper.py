@@ -21,7 +21,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from eqsb3.report import git_state, manifest, report_paper
+from eqsb3.paper_report import report_paper
+from eqsb3.report import git_state, manifest
 from eqsb3.schema import ConfigError
 from eqsb3.sweep import load_sweep, run_sweep
 

@@ -15,7 +15,7 @@ import yaml
 from conftest import REPO, cli_env, run_cli
 
 from eqsb3.config import check_config, load_config
-from eqsb3.report import task_metrics
+from eqsb3.paper_report import task_metrics
 
 TINY = (
     "env.kwargs.max_episode_steps=25",
