@@ -10,6 +10,7 @@ the basis-count table against the paper's Fig. 2, the allocation figures, the ro
 from __future__ import annotations
 
 import importlib
+import itertools
 import math
 import os
 from collections.abc import Sequence
@@ -61,6 +62,14 @@ def task_metrics(task: PaperTask, row: dict[str, Any], limit: int) -> dict[str, 
         out["between_fraction"] = float(row["mean_reward"]) / float(row["mean_episode_length"])
         out["saved_length"] = (steps - (1.0 - s) * limit) / s if s > 0 else math.nan
     return out
+
+
+def runs_across(actions: Sequence[str], sides: dict[str, int], counts: Sequence[int]) -> bool:
+    """Whether greedy actions by centre run from one side to the other (the paper's Fig. 7): their
+    ``sides`` never decreasing, the first negative, the last positive, ``counts[0]``-``counts[1]`` of them."""
+    d = [sides[a] for a in actions]
+    ordered = all(x <= y for x, y in itertools.pairwise(d))
+    return counts[0] <= len(d) <= counts[1] and ordered and d[0] < 0 < d[-1]
 
 
 def metric_range(metric: str, limit: float) -> tuple[float, float]:
@@ -145,6 +154,8 @@ class PaperTables:
         env = gym.make(env_id, **kwargs)
         limit, actions = int(env.spec.max_episode_steps), list(env.metadata["action_names"])  # type: ignore[union-attr]
         env.close()
+        if unknown := sorted(set(task.sides) - set(actions)):
+            raise ValueError(f"report.paper.sides: expected actions of {env_id} {actions}, found {unknown}")
         module, name = task.scripted.split(":")
         policy = FunctionPolicy(getattr(importlib.import_module(module), name))
         protocol = (ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs)
@@ -237,26 +248,32 @@ class PaperTables:
         written.append(plot_panels([panel], out / f"{task.name}_basis.png", title))
         drawn = [g for g in self.groups if g.policies and g.config.callbacks.unification.enabled]
         if drawn:
-            written.append(self.allocation_figure(drawn, out / f"{task.name}_allocation.png"))
+            picks = [(g, self.representative(g)) for g in drawn]
+            path = out / f"{task.name}_allocation.png"
+            written.append(self.allocation_figure(picks, path, "a representative seed", len(picks)))
+        for g in (g for g in drawn if g.key == task.every_seed):
+            picks, path = [(g, i) for i in range(len(g.runs))], out / f"{task.name}_allocation_seeds.png"
+            written.append(self.allocation_figure(picks, path, f"every seed of {g.label}", 2))
         return written
 
-    def allocation_figure(self, groups: list[PaperGroup], path: Path) -> Path:
-        """The final allocation of a representative seed per EQ group (:mod:`eqsb3.basis_figure`)."""
+    def allocation_figure(self, picks: list[tuple[PaperGroup, int]], path: Path, what: str, n: int) -> Path:
+        """The final allocations of (group, run index) pairs, ``n`` a row (:mod:`eqsb3.basis_figure`)."""
         from eqsb3.basis_figure import plot_basis_allocation
 
-        task, one_d = self.task, len(self.task.axis_labels) == 1
-        size = (7.0 * len(groups), 4.6 if one_d else 5.6)
-        fig, axes = pyplot().subplots(1, len(groups), figsize=size, squeeze=False)
-        for ax, g in zip(axes[0], groups, strict=True):
-            i = self.representative(g)
+        task, one_d, nrows = self.task, len(self.task.axis_labels) == 1, math.ceil(len(picks) / n)
+        size = (7.0 * n, (4.6 if one_d else 5.6) * nrows)
+        fig, axes = pyplot().subplots(nrows, n, figsize=size, squeeze=False)
+        for ax in axes.flat[len(picks) :]:
+            ax.set_visible(False)
+        for ax, (g, i) in zip(axes.flat, picks, strict=False):
             title = f"{g.label}, seed {g.runs[i].status.get('seed')}: {g.policies[i].n_basis} functions"
             plot_basis_allocation(g.policies[i], ax, title, self.actions, task.axis_labels)
             for edge in task.marks if one_d else ():
                 ax.axvline(edge, color="black", ls="--", lw=0.8)
             if one_d and task.xlim:
                 ax.set_xlim(*task.xlim)
-        fig.suptitle(f"{task.title}: final allocation of a representative seed (colour: greedy action)")
-        fig.tight_layout()
+        fig.suptitle(f"{task.title}: final allocation of {what} (colour: greedy action)")
+        fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / size[1]) if nrows > 1 else None)  # room for the title
         return save(fig, path)
 
     def markdown(self) -> list[str]:
@@ -298,6 +315,10 @@ class PaperTables:
             if task.pattern:
                 four, found = ", ".join(task.pattern), patterns.count(tuple(task.pattern))
                 text += f"; the paper's four ({four}) in {found} of {len(seeds)} seeds"
+            if task.sides:
+                (low, high), n = task.sides_counts, len(seeds)
+                found = sum(runs_across(p, task.sides, task.sides_counts) for p in patterns)
+                text += f"; {low}-{high} functions, one side to the other (Fig. 7), in {found} of {n} seeds"
             # the three most common, ties: first seen first
             common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[:3]
             common_text = "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)

@@ -553,6 +553,9 @@ class PaperTask:
     basis_paper: list[list[float]] = field(default_factory=list)  # [trials, count] read off the paper
     basis_refs: list[list[Any]] = field(default_factory=list)  # [count, label]: lines of the basis figure
     pattern: list[str] = field(default_factory=list)  # the paper's final greedy actions, by centre
+    sides: dict[str, int] = field(default_factory=dict)  # action -> side (-1, 0, 1): Fig. 7's order
+    sides_counts: list[int] = field(default_factory=lambda: [1, 10**9])  # [fewest, most] functions there
+    every_seed: str | None = None  # a group drawn seed by seed (<name>_allocation_seeds.png)
     marks: list[float] = field(default_factory=list)  # 1-d allocation figure: vertical lines at these x
     xlim: list[float] | None = None  # 1-d allocation figure: its x range
     headline: str = "mean_steps_to_goal"  # the evaluations.csv column that picks a representative seed

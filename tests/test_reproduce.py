@@ -15,7 +15,7 @@ import yaml
 from conftest import REPO, cli_env, run_cli
 
 from eqsb3.config import check_config, load_config
-from eqsb3.paper_report import task_metrics
+from eqsb3.paper_report import runs_across, task_metrics
 
 TINY = (
     "env.kwargs.max_episode_steps=25",
@@ -32,6 +32,7 @@ CSVS = (
     *(f"{t}_{k}" for t in ("ball", "goalie") for k in ("curves", "basis")),
 )
 PNGS = ("ball_curves", "ball_basis", "ball_allocation", "goalie_curves", "goalie_basis", "robustness")
+PNGS += ("goalie_allocation", "goalie_allocation_seeds")
 
 
 def read_csv(path: Path) -> list[dict[str, str]]:
@@ -76,6 +77,26 @@ def test_the_sweeps_list_the_reproductions_cells(sweep: str, budgets: dict[str, 
         assert (ev["n_episodes"], ev["rules"], len(ev["conditions"])) == (200, ["greedy", "stochastic"], 4)
         assert cell.config["budget"]["n_episodes"] == budgets.get(cell.label, default)
         assert max(ev["at_trials"]) == cell.config["budget"]["n_episodes"]
+
+
+def test_the_goalie_order_check_of_fig_7() -> None:
+    from eqsb3.sweep import load_sweep
+
+    goalie = load_sweep("paper_goalie").spec.report.paper
+    assert goalie is not None and goalie.sides_counts == [3, 5]
+
+    def across(*actions: str) -> bool:
+        return runs_across(actions, goalie.sides, goalie.sides_counts)
+
+    assert across("left fast", "left fast", "right fast", "right fast")  # the shipped config's usual one
+    assert across("left fast", "left slow", "stop", "right slow", "right fast")
+    assert across("left slow", "right slow", "right fast")
+    assert not across("left fast", "right fast")  # too few
+    assert not across("left fast", "left slow", "stop", "stop", "right slow", "right fast")  # too many
+    assert not across("left fast", "right fast", "left slow", "right fast")  # back to the left
+    assert not across("stop", "right slow", "right fast")  # not a left action first
+    assert not across("left fast", "left slow", "stop")  # not a right action last
+    assert not across("right fast", "right slow", "left slow", "left fast")  # right to left
 
 
 def test_goalie_metrics_recover_the_saved_shot_length() -> None:

@@ -41,6 +41,9 @@ report:                         # what python -m eqsb3.report --paper shows of t
     basis_points: [0, 50, 100, 200, 300]
     basis_refs: [[4.0, "paper, section 4.2: 4 functions at the end"]]
     pattern: [left fast, left slow, right slow, right fast]   # the paper's final allocation, by angle
+    sides: {left fast: -1, left slow: -1, stop: 0, right slow: 1, right fast: 1}   # Fig. 7: left to right,
+    sides_counts: [3, 5]        # with 4 +- 1 functions (the greedy actions by angle)
+    every_seed: eq              # goalie_allocation_seeds.png: the shipped config's allocation, seed by seed
     marks: [160, 200]           # the reward band of eq. 32 and where the ball is in the goal (eq. 31)
     xlim: [60, 300]
     headline: success_rate      # picks the representative seed of the allocation figure
