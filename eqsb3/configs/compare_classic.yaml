@@ -1,5 +1,6 @@
 # The classic-control benchmark (issue 11; python -m eqsb3.sweep --config compare_classic):
-# per Gymnasium task, EQ; tabular Q-learning on a fixed grid (EQ's own config with a
+# per Gymnasium task, EQ (on MountainCar also, at a constant alpha 0.5, its fixed 8 x 8 Gaussians
+# against growth + merging); tabular Q-learning on a fixed grid (EQ's own config with a
 # rectangular basis, no growth, no unification: the same trainer and update rule); SB3's
 # DQN, sb3-contrib's QR-DQN (pip install ".[contrib]") and SB3's PPO with RL Baselines3
 # Zoo's tuned hyperparameters. 5 seeds each; every cell is an ordinary trainer run: EQ with
@@ -17,6 +18,17 @@ configs:
     label: mountaincar_qlearning
     set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
           callbacks.unification.enabled: false}
+  - config: mountaincar_eq              # 8 x 8 fixed Gaussians at a constant alpha 0.5 ...
+    label: mountaincar_fixed_gaussian
+    set: {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: false,
+          callbacks.unification.enabled: false}
+  - config: mountaincar_eq              # ... and with ball_eq's growth and unification
+    label: mountaincar_growth_merge     # (scripts/self_org.py's pair, until 57ec12a)
+    set: {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true, callbacks.growth.coverage: 0.1,
+          callbacks.unification.enabled: true, callbacks.unification.a: 50.0,
+          callbacks.unification.b: 0.5, callbacks.unification.beta: 0.05,
+          callbacks.unification.threshold: 0.2, callbacks.unification.gap_temperature: 0.5,
+          callbacks.unification.count_on: episode}
   - mountaincar_dqn
   - mountaincar_qrdqn
   - mountaincar_ppo

@@ -1,0 +1,1 @@
+../eqsb3/configs/screen_self_org.yaml
