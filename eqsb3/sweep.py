@@ -38,6 +38,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, Literal
 
+import filelock
 import yaml
 
 from eqsb3 import schema
@@ -640,24 +641,18 @@ def write_summary(
 
 @contextlib.contextmanager
 def sweep_lock(sweep_dir: Path) -> Iterator[None]:
-    """Hold ``<sweep>/.sweep.lock`` (an ``flock``, released even if the process dies; none without
-    ``fcntl``): two sweeps never run into one folder (:class:`ConfigError` on ``--log-dir``)."""
+    """Hold ``<sweep>/.sweep.lock`` (a :class:`filelock.FileLock`, an ``flock`` released even if the
+    process dies): two sweeps never run into one folder (:class:`ConfigError` on ``--log-dir``)."""
+    lock = filelock.FileLock(sweep_dir / ".sweep.lock", timeout=0)
     try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows
+        lock.acquire()
+    except filelock.Timeout:
+        message = f"expected no other sweep running in {sweep_dir}, found one (it holds {lock.lock_file})"
+        raise ConfigError("--log-dir", message) from None
+    try:
         yield
-        return
-    path = sweep_dir / ".sweep.lock"
-    with open(path, "a+") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            message = f"expected no other sweep running in {sweep_dir}, found one (it holds {path})"
-            raise ConfigError("--log-dir", message) from None
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    finally:
+        lock.release()
 
 
 def run_sweep(
