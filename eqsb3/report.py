@@ -148,12 +148,15 @@ def by_group(runs: Sequence[RunInfo]) -> dict[str, list[RunInfo]]:
     return out
 
 
-def eval_curve(runs: Sequence[RunInfo], rule: str) -> list[tuple[int, float, float, int]]:
-    """Mean steps to the goal against trials over a group's runs (their ``evaluations.csv``)."""
-    by_trials: dict[int, list[float]] = {}
-    for row in (r for run in runs for r in run.evaluations() if r["rule"] == rule):
-        by_trials.setdefault(row["trials"], []).append(row["mean_steps_to_goal"])
-    return [(t, *mean_ci(v)) for t, v in sorted(by_trials.items())]
+def eval_rows(runs: Sequence[RunInfo]) -> list[dict[str, Any]]:
+    """Mean steps to the goal against trials, by group and rule (``evaluations.csv``): stats rows."""
+    points: dict[tuple[str, str, int], list[dict[str, float]]] = {}
+    for run in runs:
+        for r in run.evaluations():
+            steps = {"mean_steps_to_goal": r["mean_steps_to_goal"]}
+            points.setdefault((run.group, r["rule"], r["trials"]), []).append(steps)
+    ordered = sorted(points.items(), key=lambda item: item[0][2])
+    return [stats_of(v, group=g, rule=rule, trials=t) for (g, rule, t), v in ordered]
 
 
 def read_scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
@@ -183,26 +186,28 @@ def training_curve(
 
 
 # ----------------------------------------------------------------------------- sweep tables
+def final_metrics(status: dict[str, Any]) -> dict[str, Any]:
+    """A run's ``status.json`` as a row: steps, trials, the final evaluation by rule (after
+    ``evaluated_after`` trials), the basis count, the wall time."""
+    final = status.get("final_evaluation") or {}
+    out = {k: status.get(k) for k in ("timesteps", "trials")}
+    out["evaluated_after"] = next((v.get("trials") for v in final.values()), None)
+    for rule, metric in ((r, m) for r in RULES for m in ("mean_steps_to_goal", "success_rate")):
+        out[f"{rule}_{metric}"] = (final.get(rule) or {}).get(metric)
+    return out | {k: status.get(k) for k in ("n_basis", "wall_time_s")}
+
+
 def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
-    """One row per group: the final evaluation (``status.json``) averaged over its runs."""
+    """One row per group: :func:`stats_of` over its runs' :func:`final_metrics`, and its cells that failed."""
     groups, failed = by_group(runs), [str(f.get("group")) for f in failures]
-
-    def mean(values: Iterable[Any]) -> float:
-        return mean_ci(None if v is None else float(v) for v in values)[0]
-
     rows = []
     for group in dict.fromkeys([*groups, *failed]):
         statuses = [r.status for r in groups.get(group, [])]
-        row: dict[str, Any] = {"group": group}
-        row |= {k: ", ".join(sorted({str(s.get(k)) for s in statuses})) for k in ("algo", "env")}
-        row |= {"runs": len(statuses), "failed": failed.count(group)}
-        row["trials"] = mean(s.get("trials") for s in statuses)
-        for rule in RULES:
-            finals = [(s.get("final_evaluation") or {}).get(rule) or {} for s in statuses]
-            steps = mean_ci(f.get("mean_steps_to_goal") for f in finals)
-            row[f"{rule}_mean_steps_to_goal"], row[f"{rule}_ci95"] = steps[:2]
-            row[f"{rule}_success_rate"] = mean(f.get("success_rate") for f in finals)
-        rows.append(row | {k: mean(s.get(k) for s in statuses) for k in ("n_basis", "wall_time_s")})
+        head = {k: ", ".join(sorted({str(s.get(k)) for s in statuses})) for k in ("algo", "env")}
+        rows.append(
+            stats_of([final_metrics(s) for s in statuses], group=group, **head)
+            | {"failed": failed.count(group)}
+        )
     return rows
 
 
@@ -222,27 +227,25 @@ def md_table(header: Sequence[str], body: Iterable[Sequence[str]], align: str = 
 
 
 def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, Any]] = ()) -> str:
-    """The final-metrics table as markdown (± is the 95% confidence interval over seeds)."""
+    """The final-metrics table as markdown (mean [95% confidence interval] over the runs)."""
     body = []
     for r in rows:
-        cells = [r["group"], r["algo"], f"{r['runs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")]
-        cells.append(fmt(r["trials"], 0))
+        runs = f"{r['n_seeds']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
+        cells = [r["group"], r["algo"], runs, fmt_ci(r, "trials", 0)]
         for rule in RULES:
-            rate = r[f"{rule}_success_rate"]
-            cells.append(fmt(r[f"{rule}_mean_steps_to_goal"], 1, r[f"{rule}_ci95"]))
-            cells.append(fmt(rate, 0, scale=100) + "%" * (rate == rate))
-        body.append([*cells, fmt(r["n_basis"]), fmt(r["wall_time_s"])])
+            cells += [fmt_ci(r, f"{rule}_mean_steps_to_goal"), fmt_ci(r, f"{rule}_success_rate", 0, 100)]
+        body.append([*cells, fmt_ci(r, "n_basis"), fmt_ci(r, "wall_time_s")])
     header = [
         "group",
         "algo",
         "runs",
         "trials",
-        *(h for r in RULES for h in (f"steps to goal, {r}", "success")),
+        *(h for r in RULES for h in (f"steps to goal, {r}", "success (%)")),
     ]
     lines = md_table([*header, "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
     lines.append(
-        "Mean steps to the goal at each run's final evaluation (a failed episode counts as the time "
-        "limit), mean over the runs; ± is the 95% confidence interval of that mean (Student's t)."
+        "Each run's final evaluation, mean [95% confidence interval] over the runs (Student's t); steps "
+        "to the goal count a failed episode as the time limit."
     )
     if failures:
         lines += ["", "Cells that did not complete:", ""]
@@ -330,19 +333,13 @@ def plot_curves(
     runs: Sequence[RunInfo], path: Path, rules: Sequence[str] | None = None, title: str = ""
 ) -> Path:
     """The learning curves of every group: one panel per rule, plus TensorBoard's training curve."""
-    groups = by_group(runs)
-    found = list(dict.fromkeys(r["rule"] for run in runs for r in run.evaluations()))
+    groups, rows = by_group(runs), eval_rows(runs)
+    found = list(dict.fromkeys(r["rule"] for r in rows))
     panels = []
     for rule in rules or [r for r in RULES if r in found] + [r for r in found if r not in RULES]:
-        series = []
-        for group, members in groups.items():
-            curve = eval_curve(members, rule)
-            c = np.array([p[:3] for p in curve], dtype=np.float64).reshape(-1, 3)
-            n = max((p[3] for p in curve), default=0)
-            series.append(Series(f"{group} (n={n})", c[:, 0], c[:, 1], c[:, 2]))
-        panels.append(
-            Panel(RULE_TITLES.get(rule, rule), "trials (training episodes)", "mean steps to the goal", series)
-        )
+        series = [rows_series(rows, g, "mean_steps_to_goal", "trials", rule=rule) for g in groups]
+        title = RULE_TITLES.get(rule, rule)
+        panels.append(Panel(title, "trials (training episodes)", "mean steps to the goal", series))
     training = [(g, *training_curve(m)) for g, m in groups.items()]
     series = [Series(f"{g} (n={n})", x, m, h, marker=None) for g, x, m, h, n in training if len(x)]
     if series:

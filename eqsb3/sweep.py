@@ -45,7 +45,7 @@ from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.evaluation import RULES
 from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import ReportConfig, read_json, report_after, report_config
+from eqsb3.report import ReportConfig, final_metrics, read_json, report_after, report_config
 from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
@@ -343,14 +343,7 @@ def run_dirs_of(log_dir: Path, group: str, seed: int) -> list[Path]:
 def record_from_run(run_dir: Path) -> dict[str, Any]:
     """The metrics columns of a summary row, from a run folder's ``status.json``."""
     status = read_json(run_dir / "status.json") or {}
-    final = status.get("final_evaluation") or {}
-    out = {k: status.get(k) for k in ("timesteps", "trials", "n_basis", "wall_time_s")}
-    out.update(status=status.get("status", "failed"), run_dir=str(run_dir))
-    out["evaluated_after"] = next((v.get("trials") for v in final.values()), None)
-    for column in RULE_METRICS:
-        rule, metric = column.split("_", 1)
-        out[column] = (final.get(rule) or {}).get(metric)
-    return out
+    return final_metrics(status) | {"status": status.get("status", "failed"), "run_dir": str(run_dir)}
 
 
 def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, Any]:

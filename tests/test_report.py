@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from eqsb3.evaluation import CSV_FIELDS
-from eqsb3.report import eval_curve, find_runs, main, mean_ci, report_sweep, t975, training_curve
+from eqsb3.report import eval_rows, find_runs, main, mean_ci, report_sweep, t975, training_curve
 
 # Steps to the goal per group, seed and evaluation point (after 10 and 20 trials).
 CURVES = {
@@ -73,10 +73,14 @@ def test_curves_average_over_seeds(log_dir: Path) -> None:
     runs, failures = find_runs(log_dir)
     assert failures == [] and {r.group for r in runs} == {"fast", "slow"}
     fast = [r for r in runs if r.group == "fast"]
-    curve = eval_curve(fast, "greedy")
-    assert [(t, m, n) for t, m, _, n in curve] == [(10, 50.0, 3), (20, 22.0, 3)]
-    assert curve[1][2] == pytest.approx(mean_ci([20.0, 24.0, 22.0])[1])
-    assert eval_curve(fast, "stochastic")[0][1] == 55.0
+    curve = [r for r in eval_rows(fast) if r["rule"] == "greedy"]
+    assert [(r["trials"], r["mean_steps_to_goal"], r["n_seeds"]) for r in curve] == [
+        (10, 50.0, 3),
+        (20, 22.0, 3),
+    ]
+    half = curve[1]["mean_steps_to_goal_ci_high"] - 22.0
+    assert half == pytest.approx(mean_ci([20.0, 24.0, 22.0])[1])
+    assert [r["mean_steps_to_goal"] for r in eval_rows(fast) if r["rule"] == "stochastic"] == [55.0, 27.0]
     steps, mean, half, n = training_curve(fast)  # from the TensorBoard event files
     assert n == 3 and steps[0] == 100 and steps[-1] == 2000
     assert mean[0] == pytest.approx(50.0 - 1 + 1) and not np.isnan(half).any()
@@ -87,12 +91,14 @@ def test_plot_writes_a_png_and_the_tables(log_dir: Path, tmp_path: Path) -> None
     assert outputs.png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = outputs.markdown.read_text()
     half = mean_ci([20.0, 24.0, 22.0])[1]
-    assert f"| fast | eq | 3 | 20 | 22.0 ± {half:.1f} | 50% | 27.0 ± {half:.1f} | 50% | 12.0 | 3.0 |" in table
-    assert "| slow | eq | 2 | 20 | 160.0 ± " in table
+    greedy, stochastic = (f"{m:.1f} [{m - half:.1f}, {m + half:.1f}]" for m in (22.0, 27.0))
+    assert f"| fast | eq | 3 | 20 | {greedy} | 50 | {stochastic} | 50 | 12.0 | 3.0 |" in table
+    assert "| slow | eq | 2 | 20 | 160.0 [" in table
     with open(outputs.csv, newline="") as fh:
         rows = {r["group"]: r for r in csv.DictReader(fh)}
     assert float(rows["slow"]["greedy_mean_steps_to_goal"]) == 160.0
-    assert float(rows["slow"]["greedy_ci95"]) == pytest.approx(mean_ci([150.0, 170.0])[1])
+    high = float(rows["slow"]["greedy_mean_steps_to_goal_ci_high"])
+    assert high - 160.0 == pytest.approx(mean_ci([150.0, 170.0])[1])
 
 
 def test_a_sweep_summary_decides_the_runs_and_lists_failures(log_dir: Path, tmp_path: Path) -> None:
@@ -114,7 +120,7 @@ def test_a_sweep_summary_decides_the_runs_and_lists_failures(log_dir: Path, tmp_
     finally:
         (log_dir / "sweep_summary.json").unlink()
     assert [row["group"] for row in outputs.table] == ["fast", "slow"]
-    assert outputs.table[0]["runs"] == 2 and outputs.table[1]["failed"] == 1
+    assert outputs.table[0]["n_seeds"] == 2 and outputs.table[1]["failed"] == 1
     assert "- `slow/seed0`: failed: boom" in outputs.markdown.read_text()
 
 
