@@ -92,13 +92,15 @@ class TuneConfig:
 
 @dataclass
 class TunePlan:
-    """A checked tune config: its folder's name, the config, the distributions, what a trial needs
-    (:func:`run_trial`: the base config's data, the fixed overrides, the seeds, the objective), the file."""
+    """A checked tune config (``spec.objective.after_trials`` resolved): its folder's name, the
+    distributions, the base training config's file and data, the fixed overrides, the tune file."""
 
     name: str
     spec: TuneConfig
     space: dict[str, ParamSpace]
-    trial_data: dict[str, Any]
+    config_path: Path
+    base: dict[str, Any]
+    overrides: list[str]
     source: Path | None = None
 
 
@@ -123,17 +125,15 @@ class TuneResult:
 
 # ----------------------------------------------------------------------------- trials
 def trial_config(
-    trial_data: dict[str, Any], params: dict[str, Any], seed: int | None, name: str, for_run: bool = True
+    plan: TunePlan, params: dict[str, Any], seed: int | None, name: str, for_run: bool = True
 ) -> Config:
     """The training config of one trial (and seed): base, ``set``, ``overrides``, then the params.
 
     :raises ConfigError: when the config is not valid
     """
-    texts = [*trial_data["overrides"], *(schema.format_override(k, v) for k, v in params.items())]
-    data = schema.apply_overrides(
-        trial_data["base"], [*texts, *(["logging.progress_bar=false"] if for_run else [])]
-    )
-    data.update(name=name, seeds=[seed] if seed is not None else list(trial_data["seeds"]))
+    texts = [*plan.overrides, *(schema.format_override(k, v) for k, v in params.items())]
+    data = schema.apply_overrides(plan.base, [*texts, *(["logging.progress_bar=false"] if for_run else [])])
+    data.update(name=name, seeds=[seed] if seed is not None else list(plan.spec.seeds))
     return check_config(from_dict(data, name=name))
 
 
@@ -150,7 +150,7 @@ def objective_of(run_dir: str | Path, after_trials: int, rule: str) -> float:
     return float(values[-1])
 
 
-def run_trial(trial_data: dict[str, Any], params: dict[str, Any], name: str, log_dir: str) -> dict[str, Any]:
+def run_trial(plan: TunePlan, params: dict[str, Any], name: str, log_dir: str) -> dict[str, Any]:
     """Train one trial, in a worker: one ordinary trainer run per seed.
 
     :raises RuntimeError: when a run does not complete
@@ -158,11 +158,12 @@ def run_trial(trial_data: dict[str, Any], params: dict[str, Any], name: str, log
     from eqsb3.train import run
 
     values, run_dirs = [], []
-    for seed in trial_data["seeds"]:
-        result = run(trial_config(trial_data, params, seed, name), seed, log_dir)
+    objective = plan.spec.objective
+    for seed in plan.spec.seeds:
+        result = run(trial_config(plan, params, seed, name), seed, log_dir)
         if result.status != "completed":
             raise KeyboardInterrupt if result.status == "interrupted" else RuntimeError(result.status)
-        values.append(objective_of(result.run_dir, trial_data["after_trials"], trial_data["rule"]))
+        values.append(objective_of(result.run_dir, objective.after_trials, objective.rule))  # type: ignore[arg-type]
         run_dirs.append(str(result.run_dir))
     return {"objective": float(sum(values) / len(values)), "per_seed": values, "run_dirs": run_dirs}
 
@@ -214,24 +215,16 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     for text in spec.overrides:
         schema.parse_override(text)
     overrides = [*(schema.format_override(k, v) for k, v in spec.set.items()), *spec.overrides]
-    trial_data = {
-        "base": schema.read_yaml(path, key="config"),
-        "overrides": overrides,
-        "seeds": list(spec.seeds),
-    }
-    trial_data |= {
-        "rule": spec.objective.rule,
-        "after_trials": spec.objective.after_trials,
-        "config_path": str(path),
-    }
+    base = schema.read_yaml(path, key="config")
+    plan = TunePlan(spec.name, spec, space, path, base, overrides, source)
     try:
-        config = trial_config(trial_data, {}, None, spec.name)
+        config = trial_config(plan, {}, None, spec.name)
     except ConfigError as exc:
         raise ConfigError(exc.key, f"{exc.message} [in {spec.config} with set and overrides]") from None
     for key, param in space.items():
         for value in param_extremes(key, param):
             try:
-                trial_config(trial_data, {key: value}, None, spec.name)
+                trial_config(plan, {key: value}, None, spec.name)
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [with space.{key} = {value!r}]") from None
     ev, budget = config.callbacks.evaluation, config.budget.n_episodes
@@ -252,8 +245,8 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
             f"callbacks.evaluation.at_trials up to budget.n_episodes {budget}), found {after}"
         )
         raise ConfigError("objective.after_trials", message)
-    trial_data["after_trials"] = after
-    return TunePlan(name=spec.name, spec=spec, space=space, trial_data=trial_data, source=source)
+    spec.objective.after_trials = after
+    return plan
 
 
 def load_tune(
@@ -314,7 +307,7 @@ def search(
             name = f"trial_{trial.number:04d}"
             asked[name] = trial
             rows[name] = {"trial": name, "status": "pending", "params": dict(trial.params)}
-            yield Job(name, run_trial, (plan.trial_data, dict(trial.params), name, str(tune_dir)))
+            yield Job(name, run_trial, (plan, dict(trial.params), name, str(tune_dir)))
 
     def on_done(job: Job, outcome: Outcome) -> None:
         row = rows[job.key]
@@ -341,12 +334,12 @@ def search(
 
 def write_best(plan: TunePlan, best: dict[str, Any], path: Path, n_completed: int) -> Path:
     """Write the best trial's training config as a ready-to-run YAML."""
-    config = trial_config(plan.trial_data, best["params"], None, f"{plan.name}_best", for_run=False)
-    after, rule = plan.trial_data["after_trials"], plan.trial_data["rule"]
+    config = trial_config(plan, best["params"], None, f"{plan.name}_best", for_run=False)
+    after, rule = plan.spec.objective.after_trials, plan.spec.objective.rule
     lines = [
         f"Best of {n_completed} completed trials of python -m {PROG} --config {plan.source or plan.name}:",
         f"{best['trial']}: mean steps to the goal after {after} trials ({rule} rule), "
-        f"{best['objective']:.3f} over seeds {plan.trial_data['seeds']}",
+        f"{best['objective']:.3f} over seeds {plan.spec.seeds}",
         "tuned:",
         *(f"  {k}: {v!r}" for k, v in best["params"].items()),
         f"Run it: python -m eqsb3.train --config {path}",
@@ -386,14 +379,13 @@ def run_tune(
         if not quiet:
             print(f"{PROG}: {text}", flush=True)
 
-    started, data = time.time(), plan.trial_data
+    started, seeds, objective = time.time(), plan.spec.seeds, plan.spec.objective
     info: dict[str, Any] = {"tune": plan.name, "source": str(plan.source) if plan.source else None}
-    info.update(config=data["config_path"], backend=backend, seeds=data["seeds"])
-    info.update(objective={"after_trials": data["after_trials"], "rule": data["rule"]})
+    info.update(config=str(plan.config_path), backend=backend, seeds=seeds, objective=vars(objective))
     info.update(space={k: vars(v) for k, v in plan.space.items()})
     info["started"] = datetime.fromtimestamp(started).isoformat(timespec="seconds")
-    what = f"{plan.spec.n_trials} trials x {len(data['seeds'])} seeds of {Path(data['config_path']).stem}"
-    goal = f"mean steps to the goal after {data['after_trials']} trials ({data['rule']})"
+    what = f"{plan.spec.n_trials} trials x {len(seeds)} seeds of {plan.config_path.stem}"
+    goal = f"mean steps to the goal after {objective.after_trials} trials ({objective.rule})"
     say(f"{plan.name}: {what} on {backend}, minimizing {goal} -> {tune_dir}")
     try:
         rows, interrupted = search(plan, tune_dir, backend, address, max_concurrent, say)
@@ -405,7 +397,7 @@ def run_tune(
     info["finished"] = datetime.now().isoformat(timespec="seconds")
     info["wall_time_s"] = round(time.time() - started, 3)
     info.update(best=best, best_config=str(best_path) if best_path is not None else None)
-    seed_columns = [f"seed_{s}" for s in data["seeds"]]
+    seed_columns = [f"seed_{s}" for s in seeds]
     table = [r | r["params"] | dict(zip(seed_columns, r.get("per_seed") or [], strict=False)) for r in rows]
     fields = ["trial", "status", "objective", *plan.space, *seed_columns, "error"]
     table_path = tune_dir / "tune_trials.csv"

@@ -199,18 +199,16 @@ def test_missing_optuna_is_one_line_after_the_config_is_checked(
 
 def test_the_objectives_rule_is_a_key_greedy_by_default() -> None:
     data = {k: v for k, v in TUNE.items() if k != "objective"} | {"objective": {"after_trials": 4}}
-    assert parse_tune(data).trial_data["rule"] == "greedy"
-    assert parse_tune(TUNE).trial_data["rule"] == "stochastic"
+    assert parse_tune(data).spec.objective.rule == "greedy"
+    assert parse_tune(TUNE).spec.objective.rule == "stochastic"
     # ball_eq is the greedy-safe config (its Boltzmann rule is not what it is for): tuned by greedy
     shipped = load_tune("tune_eq_ball")
-    assert (
-        Path(shipped.trial_data["config_path"]).stem == "ball_eq" and shipped.trial_data["rule"] == "greedy"
-    )
+    assert shipped.config_path.stem == "ball_eq" and shipped.spec.objective.rule == "greedy"
 
 
 def test_shipped_tune_config_is_valid() -> None:
     plan = load_tune("tune_eq_ball", n_trials=3)
-    assert plan.spec.n_trials == 3 and plan.trial_data["after_trials"] == 50
+    assert plan.spec.n_trials == 3 and plan.spec.objective.after_trials == 50
     assert set(plan.space) == {
         f"callbacks.unification.{k}" for k in ("a", "b", "beta", "threshold", "gap_temperature")
     }
