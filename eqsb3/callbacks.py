@@ -32,9 +32,8 @@ from eqsb3.evaluation import (
     ROBUSTNESS_FIELDS,
     EvaluationResult,
     Rule,
+    evaluate,
     evaluate_conditions,
-    evaluate_rules,
-    tag_suffix,
 )
 from eqsb3.io import deferred_sigint, handling_sigint, write_csv, write_json_atomic
 
@@ -165,13 +164,6 @@ class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):
         return True
 
 
-def progress_bar_available() -> bool:
-    """Whether SB3's progress bar can run (it needs ``tqdm`` and ``rich``)."""
-    from stable_baselines3.common import callbacks as sb3_callbacks
-
-    return sb3_callbacks.tqdm is not None
-
-
 class TrialCounter(TrialCounterMixin, BaseCallback):
     """Counts trials (finished episodes over all envs): the trainer's record of progress."""
 
@@ -249,12 +241,13 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         if self.model.get_vec_normalize_env() is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
         started = time.perf_counter()
-        results = evaluate_rules(self.model, self.eval_env, self.n_eval_episodes, self.rules, self.seed)  # type: ignore[arg-type]
+        episodes, seed = self.n_eval_episodes, self.seed
+        results = {r: evaluate(self.model, self.eval_env, episodes, r, seed) for r in self.rules}  # type: ignore[arg-type]
         rows = [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
         if self.csv_path is not None:
             write_csv(self.csv_path, rows, CSV_FIELDS, append=True)
         for rule, result in results.items():
-            suffix = tag_suffix(rule, self.primary)
+            suffix = "" if rule == self.primary else f"_{rule}"  # the greedy rule's tags bare
             self.logger.record(f"eval/mean_steps_to_goal{suffix}", result.mean_steps_to_goal)
             self.logger.record(f"eval/mean_reward{suffix}", result.mean_reward)
             if result.successes is not None:

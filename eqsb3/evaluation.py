@@ -195,17 +195,6 @@ def evaluate(
     return EvaluationResult(rule, lengths, rewards, successes, time_limit_of(env))
 
 
-def evaluate_rules(
-    model: BaseAlgorithm | Any,
-    env: VecEnv | gym.Env,
-    n_episodes: int = 100,
-    rules: Sequence[Rule] = ("greedy", "stochastic"),
-    seed: int | None = 0,
-) -> dict[str, EvaluationResult]:
-    """:func:`evaluate` by each rule, on the same placements."""
-    return {rule: evaluate(model, env, n_episodes, rule, seed) for rule in rules}
-
-
 def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
     """Read an ``evaluations.csv`` back, with numbers parsed."""
     with open(path, newline="", encoding="utf-8") as fh:
@@ -215,11 +204,6 @@ def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
         row.update({key: int(row[key]) for key in ("timesteps", "n_episodes")})
         row.update({key: float(row[key] or "nan") for key in CSV_FIELDS[4:]})  # "": NaN (no success info)
     return rows
-
-
-def tag_suffix(rule: str, primary: str) -> str:
-    """TensorBoard tag suffix of a rule: none for the primary rule, ``_<rule>`` otherwise."""
-    return "" if rule == primary else f"_{rule}"
 
 
 def evaluate_conditions(
@@ -234,7 +218,7 @@ def evaluate_conditions(
     trials: int | None = None,
     timesteps: int = 0,
 ) -> list[dict[str, Any]]:
-    """:func:`evaluate_rules` in the nominal env and in each condition (the robustness test).
+    """:func:`evaluate` by each rule in the nominal env and in each condition (the robustness test).
 
     ``conditions``: name -> kwargs on top of ``env_kwargs``; the same placements (``seed``) in
     each. Returns rows with the keys of :data:`ROBUSTNESS_FIELDS`, ``nominal`` first.
@@ -243,7 +227,7 @@ def evaluate_conditions(
     for name, kwargs in {"nominal": {}, **conditions}.items():
         env = make_eval_env(env_id, {**env_kwargs, **kwargs}, n_envs=n_envs, seed=seed)
         try:
-            for result in evaluate_rules(model, env, n_episodes, rules, seed).values():
+            for result in (evaluate(model, env, n_episodes, rule, seed) for rule in rules):
                 rows.append(
                     {"condition": name, "env_kwargs": json.dumps(kwargs), **result.row(trials, timesteps)}
                 )

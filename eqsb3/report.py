@@ -435,11 +435,6 @@ class ReportConfig:
     paper: PaperTask | None = None  # the paper's report of this sweep (python -m eqsb3.report --paper)
 
 
-def report_config(data: Any) -> ReportConfig:
-    """Check a ``report:`` section (:class:`eqsb3.schema.ConfigError` on a bad key or value)."""
-    return schema.build(ReportConfig, data if data is not None else {}, "report")
-
-
 def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """A run's greedy evaluations, and: env steps to the first whose mean return reaches ``threshold``
     (``None``: never), the last one's return, the final basis count, env steps/s of training
@@ -561,7 +556,7 @@ class PaperTask:
 def folder_report(root: Path) -> ReportConfig:
     """The ``report:`` section of a sweep folder's ``sweep.yaml`` (none: an empty one)."""
     data = schema.read_yaml(root / "sweep.yaml") if (root / "sweep.yaml").is_file() else {}
-    return report_config(data.get("report"))
+    return schema.build(ReportConfig, data.get("report") or {}, "report")
 
 
 # ----------------------------------------------------------------------------- provenance

@@ -45,7 +45,7 @@ from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.evaluation import RULES
 from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import ReportConfig, final_metrics, read_json, report_after, report_config
+from eqsb3.report import ReportConfig, final_metrics, read_json, report_after
 from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
@@ -194,7 +194,6 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     check_grid(spec.grid, "grid")
     for text in spec.overrides:
         schema.parse_override(text)
-    spec.report = report_config(data.get("report"))
     return spec
 
 

@@ -46,7 +46,6 @@ from eqsb3.callbacks import (
     TrialCounter,
     TrialEvalCallback,
     TrialProgressBarCallback,
-    progress_bar_available,
 )
 from eqsb3.config import (
     Config,
@@ -109,7 +108,9 @@ def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
         ci = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
         if ci or not (hasattr(stream, "isatty") and stream.isatty()):
             return False
-    if not progress_bar_available():
+    from stable_baselines3.common import callbacks as sb3_callbacks
+
+    if sb3_callbacks.tqdm is None:  # SB3's progress bar needs tqdm and rich
         notice = "no progress bar: it needs tqdm and rich (pip install tqdm rich)"
         print(f"{PROG}: notice: {notice}; set logging.progress_bar=false to silence this", file=sys.stderr)
         return False

@@ -23,11 +23,9 @@ from eqsb3.evaluation import (
     EvaluationResult,
     FunctionPolicy,
     evaluate,
-    evaluate_rules,
     make_eval_env,
     read_evaluations,
     seeded_rngs,
-    tag_suffix,
 )
 
 LIMIT = 10
@@ -159,7 +157,8 @@ def test_evaluation_leaves_every_generator_as_it_was() -> None:
     rng_state = rng.bit_generator.state
     space_state = model.action_space.np_random.bit_generator.state
     np_state, py_state, torch_state = np.random.get_state(), random.getstate(), torch.get_rng_state()
-    evaluate_rules(model, make_eval_env("test/Reach-v0", seed=3), n_episodes=4, seed=3)
+    for rule in ("greedy", "stochastic"):
+        evaluate(model, make_eval_env("test/Reach-v0", seed=3), n_episodes=4, rule=rule, seed=3)
     assert model.policy.rng is rng and rng.bit_generator.state == rng_state
     assert model.action_space.np_random.bit_generator.state == space_state
     assert np.array_equal(np.random.get_state()[1], np_state[1])
@@ -221,7 +220,6 @@ def test_every_steps_and_no_final(tmp_path: Path) -> None:
     )
     model.learn(30, callback=evaluation)
     assert [row["timesteps"] for row in evaluation.history] == [7, 14, 21, 28]
-    assert tag_suffix("greedy", "greedy") == "" and tag_suffix("stochastic", "greedy") == "_stochastic"
 
 
 def test_trials_are_summed_over_envs() -> None:

@@ -251,17 +251,17 @@ class Tty(io.StringIO):
 
 
 def test_progress_bar_settings(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    import eqsb3.train as train
+    from stable_baselines3.common import callbacks as sb3_callbacks
 
     monkeypatch.delenv("CI", raising=False)
-    monkeypatch.setattr(train, "progress_bar_available", lambda: True)
+    monkeypatch.setattr(sb3_callbacks, "tqdm", object())  # as if tqdm and rich were installed
     assert want_progress_bar(False, Tty()) is False
     assert want_progress_bar("auto", io.StringIO()) is False  # not a terminal
     assert want_progress_bar("auto", Tty()) is True
     assert want_progress_bar(True, io.StringIO()) is True
     monkeypatch.setenv("CI", "true")
     assert want_progress_bar("auto", Tty()) is False
-    monkeypatch.setattr(train, "progress_bar_available", lambda: False)
+    monkeypatch.setattr(sb3_callbacks, "tqdm", None)
     assert want_progress_bar(True, Tty()) is False
     assert "needs tqdm and rich" in capsys.readouterr().err
 
