@@ -440,16 +440,6 @@ def summary(result: RunResult, config: Config) -> str:
     return "\n".join(lines)
 
 
-def train(config: Config, log_dir: str | Path = "runs") -> list[RunResult]:
-    """Run every seed of a checked config, one after another (stops after a Ctrl-C)."""
-    results = []
-    for seed in config.seeds:
-        results.append(run(config, seed, log_dir))
-        if results[-1].status == "interrupted":
-            break
-    return results
-
-
 # ----------------------------------------------------------------------------- CLI
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m eqsb3.train``."""
@@ -477,11 +467,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.train``."""
     args = build_parser().parse_args(argv)
     try:
-        config = load_config(args.config, overrides=args.set, seeds=args.seed, resume=args.resume)
-        results = train(check_config(config), args.log_dir)
+        config = check_config(load_config(args.config, args.set, args.seed, args.resume))
+        for seed in config.seeds:  # one after another; a Ctrl-C stops them
+            if run(config, seed, args.log_dir).status == "interrupted":
+                return EXIT_INTERRUPTED
     except (ConfigError, KeyboardInterrupt) as exc:
         return cli_error(PROG, exc)
-    return EXIT_INTERRUPTED if results and results[-1].status == "interrupted" else 0
+    return 0
 
 
 if __name__ == "__main__":
