@@ -360,3 +360,24 @@ def test_two_sweeps_never_share_a_folder(plan: SweepPlan, tmp_path: Path) -> Non
     with sweep_lock(sweep_dir), pytest.raises(ConfigError, match="expected no other sweep running"):
         run_sweep(plan, tmp_path)
     assert sorted(p.name for p in sweep_dir.iterdir()) == [".sweep.lock"]  # nothing ran
+
+
+def test_the_self_organization_screen_and_the_mountaincar_pair() -> None:
+    from eqsb3.sweep import load_sweep
+
+    screen = load_sweep("screen_self_org")
+    groups = {c.group: c for c in screen.cells}
+    assert len(groups) == 15 and len(screen.cells) == 75  # the variants of the screen, 5 seeds each
+    for cell in screen.cells:  # evaluated after the last trial, whatever the config's budget
+        ev, budget = cell.config["callbacks"]["evaluation"], cell.config["budget"]["n_episodes"]
+        assert budget in ev["at_trials"] and budget == (300 if cell.group.startswith("goalie") else 400)
+    off = groups["ball_no_unification"].config["callbacks"]
+    assert not off["unification"]["enabled"] and not off["growth"]["enabled"]
+    paper = groups["goalie_paper_similarity_counter"].config["callbacks"]["unification"]
+    assert (paper["a"], paper["gap_temperature"], paper["count_on"]) == (1.0, None, "reward")
+    classic = {c.group: c.config for c in load_sweep("compare_classic").cells}
+    fixed, grown = classic["mountaincar_fixed_gaussian"], classic["mountaincar_growth_merge"]
+    assert fixed["algo"]["kwargs"]["learning_rate"] == grown["algo"]["kwargs"]["learning_rate"] == 0.5
+    assert not fixed["callbacks"]["growth"]["enabled"] and not fixed["callbacks"]["unification"]["enabled"]
+    assert grown["callbacks"]["growth"]["enabled"] and grown["callbacks"]["unification"]["enabled"]
+    assert fixed["algo"]["policy_kwargs"]["grid"] == [8, 8] == grown["algo"]["policy_kwargs"]["grid"]
