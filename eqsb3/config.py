@@ -23,10 +23,10 @@ from typing import TYPE_CHECKING, Any, Literal
 from eqsb3.schema import (
     UNKNOWN_KEY_HINTS,
     ConfigError,
+    PositiveInt,
     apply_overrides,
     build,
     check_folder_name,
-    check_positive,
     check_seeds,
     convert,
     dump_yaml,
@@ -71,7 +71,7 @@ class EnvConfig:
 
     id: str = "eqsb3/BallChase-v0"  #: a registered Gymnasium id; ``"module:Env-v0"`` imports module first
     kwargs: dict[str, Any] = field(default_factory=dict)  #: keyword arguments of ``gymnasium.make``
-    n_envs: int = 1  #: training envs
+    n_envs: PositiveInt = 1  #: training envs
     vec_env: Literal["dummy", "subproc"] = "dummy"  #: DummyVecEnv or SubprocVecEnv
     #: RL Zoo's ``normalize``: a VecNormalize, ``true`` for its defaults or a mapping of its kwargs
     #: (gamma: ``algo.kwargs.gamma``); its statistics are saved, evaluated with and resumed
@@ -97,8 +97,8 @@ class BudgetConfig:
     """How long to train: whichever limit comes first. Training stops one step after the last
     trial ends, so that its final transition is learned from."""
 
-    n_timesteps: int | None = None  #: env steps, summed over the training envs
-    n_episodes: int | None = 200  #: trials (episodes summed over the training envs), the paper's unit
+    n_timesteps: PositiveInt | None = None  #: env steps, summed over the training envs
+    n_episodes: PositiveInt | None = 200  #: trials (episodes summed over the training envs), the paper's unit
 
 
 @dataclass
@@ -112,7 +112,7 @@ class UnificationConfig:
     threshold: float = 0.25  #: unify a pair when S exceeds it (``th``)
     weight_rule: Literal["paper", "preserve"] | None = None  #: ``paper``: eq. 23 as printed
     count_on: Literal["reward", "step", "episode"] = "reward"  #: when S advances (paper: non-zero reward)
-    min_basis: int = 1  #: never merge below this many basis functions
+    min_basis: PositiveInt = 1  #: never merge below this many basis functions
     temperature: float | None = None  #: ``T`` of the K-L term (eqs. 12-14); None: the policy's
     gap_temperature: float | None = None  #: that ``T`` as a multiple of the mean action-value gap
     log_figure: bool = True  #: draw ``eq/basis_allocation`` to TensorBoard
@@ -135,7 +135,7 @@ class CheckpointConfig:
     """Periodic checkpoints in ``<run>/checkpoints/``."""
 
     enabled: bool = True
-    save_freq: int = 10_000  #: env steps (summed over envs) between two checkpoints
+    save_freq: PositiveInt = 10_000  #: env steps (summed over envs) between two checkpoints
     save_replay_buffer: bool = False  #: also save the replay buffer (off-policy algorithms)
 
 
@@ -145,13 +145,13 @@ class EvaluationConfig:
 
     enabled: bool = True
     #: evaluate after these numbers of trials
-    at_trials: list[int] | None = field(default_factory=lambda: [10, 20, 30, 40, 50, 100, 150, 200])
-    every_steps: int | None = None  #: also every this many env steps
-    n_episodes: int = 100  #: random placements per evaluation (the paper: 1000)
+    at_trials: list[PositiveInt] | None = field(default_factory=lambda: [10, 20, 30, 40, 50, 100, 150, 200])
+    every_steps: PositiveInt | None = None  #: also every this many env steps
+    n_episodes: PositiveInt = 100  #: random placements per evaluation (the paper: 1000)
     seed: int = 12345  #: seeds the placements and the stochastic rule's draws, the same every time
     #: ``greedy`` (``deterministic=True``) and/or ``stochastic`` (for EQ the Boltzmann rule, eq. 27)
     rules: list[Literal["greedy", "stochastic"]] = field(default_factory=lambda: ["greedy", "stochastic"])
-    n_envs: int = 1  #: evaluation envs stepped together (results depend on it)
+    n_envs: PositiveInt = 1  #: evaluation envs stepped together (results depend on it)
     final: bool = True  #: evaluate when training ends, unless that step was just evaluated
     #: robustness: name -> env kwargs on top of ``env.kwargs``; the final model into ``robustness.csv``
     conditions: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -174,8 +174,8 @@ class LoggingConfig:
     tensorboard: bool = True
     #: ``auto``: on in a terminal unless ``CI`` is set (needs tqdm and rich)
     progress_bar: bool | Literal["auto"] = "auto"
-    log_interval: int = 1  #: dump ``rollout/*`` every this many episodes (off-policy) or rollouts
-    verbose: int = 0  #: 0: the trainer's lines; 1: also SB3's tables; 2: debug
+    log_interval: PositiveInt = 1  #: dump ``rollout/*`` every this many episodes (off-policy) or rollouts
+    verbose: Literal[0, 1, 2] = 0  #: 0: the trainer's lines; 1: also SB3's tables; 2: debug
 
 
 @dataclass
@@ -214,19 +214,10 @@ def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
 def _check_values(config: Config) -> None:
     """Range checks that the types alone cannot express."""
     check_folder_name("name", config.name)
-    check_positive("env.n_envs", config.env.n_envs, allow_none=False)
-    check_positive("budget.n_timesteps", config.budget.n_timesteps)
-    check_positive("budget.n_episodes", config.budget.n_episodes)
     if config.budget.n_timesteps is None and config.budget.n_episodes is None:
         raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
     check_seeds("seeds", config.seeds)
-    check_positive("callbacks.checkpoint.save_freq", config.callbacks.checkpoint.save_freq, allow_none=False)
     ev = config.callbacks.evaluation
-    check_positive("callbacks.evaluation.n_episodes", ev.n_episodes, allow_none=False)
-    check_positive("callbacks.evaluation.n_envs", ev.n_envs, allow_none=False)
-    check_positive("callbacks.evaluation.every_steps", ev.every_steps)
-    for i, n in enumerate(ev.at_trials or ()):
-        check_positive(f"callbacks.evaluation.at_trials[{i}]", n, allow_none=False)
     if not ev.rules or len(set(ev.rules)) != len(ev.rules):
         raise ConfigError(
             "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
@@ -236,10 +227,6 @@ def _check_values(config: Config) -> None:
     uni = config.callbacks.unification
     if not 0.0 <= uni.beta <= 1.0:
         raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")
-    check_positive("callbacks.unification.min_basis", uni.min_basis, allow_none=False)
-    check_positive("logging.log_interval", config.logging.log_interval, allow_none=False)
-    if config.logging.verbose not in (0, 1, 2):
-        raise ConfigError("logging.verbose", f"expected 0, 1 or 2, found {config.logging.verbose}")
 
 
 # ----------------------------------------------------------------------------- files

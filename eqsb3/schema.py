@@ -18,12 +18,14 @@ import types
 import typing
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 import yaml
 
 EXIT_CONFIG_ERROR, EXIT_INTERRUPTED = 2, 130  # of every command-line tool
 NEWLINE_END = "\n..."  # what yaml.safe_dump adds after a plain scalar
+#: An integer of at least 1, as a type hint of a schema field (:func:`convert` checks the range).
+PositiveInt = Annotated[int, "positive"]
 #: Extra text for an unknown key of a given dataclass (``{key}`` is the key), e.g. where it belongs.
 UNKNOWN_KEY_HINTS: dict[type, str] = {}
 
@@ -49,6 +51,8 @@ def describe_type(tp: Any) -> str:
     origin = get_origin(tp)
     if tp is Any:
         return "any value"
+    if origin is Annotated:
+        return "a positive integer"
     if origin in (Union, types.UnionType):
         args = get_args(tp)
         parts = [describe_type(a) for a in args if a is not type(None)]
@@ -60,7 +64,7 @@ def describe_type(tp: Any) -> str:
         return repr(choices[0]) if len(choices) == 1 else "one of " + ", ".join(repr(a) for a in choices)
     if origin is list:
         (item,) = get_args(tp)
-        plural = {int: "integers", float: "numbers", str: "strings", bool: "booleans"}
+        plural = {int: "integers", PositiveInt: "positive integers", float: "numbers", str: "strings"}
         return f"a list of {plural.get(item) or '(' + describe_type(item) + ')'}"
     if origin is dict or tp is dict or dataclasses.is_dataclass(tp):
         return "a mapping"
@@ -95,6 +99,10 @@ def convert(value: Any, tp: Any, key: str) -> Any:
     origin = get_origin(tp)
     expected = f"expected {describe_type(tp)}, found {describe_value(value)}"
     if tp is Any:
+        return value
+    if origin is Annotated:  # PositiveInt
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ConfigError(key, expected)
         return value
     if dataclasses.is_dataclass(tp):
         return build(tp, value, key)  # type: ignore[arg-type]
@@ -142,7 +150,7 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
     (raises :class:`ConfigError` on an unknown key or a value of the wrong type)."""
     if not isinstance(data, dict):
         raise ConfigError(prefix or "config", f"expected a mapping, found {describe_value(data)}")
-    hints = typing.get_type_hints(cls)
+    hints = typing.get_type_hints(cls, include_extras=True)
     names = [f.name for f in dataclasses.fields(cls)]
     kwargs = {}
     for key, value in data.items():

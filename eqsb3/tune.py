@@ -86,7 +86,7 @@ class TuneConfig:
     overrides: list[str] = field(default_factory=list)
     objective: ObjectiveConfig = field(default_factory=ObjectiveConfig)
     space: dict[str, Any] = field(default_factory=dict)
-    n_trials: int = 20
+    n_trials: schema.PositiveInt = 20
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
 
 
@@ -205,7 +205,6 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     spec.name = spec.name if spec.name is not None else name or "tune"
     schema.check_folder_name("name", spec.name)
     schema.check_seeds("seeds", spec.seeds)
-    schema.check_positive("n_trials", spec.n_trials, allow_none=False)
     if (startup := spec.sampler.n_startup_trials) < 0:
         raise ConfigError("sampler.n_startup_trials", f"expected 0 or more, found {startup}")
     if not spec.space:

@@ -176,13 +176,13 @@ def test_unknown_key_suggests_the_closest() -> None:
 
 def test_wrong_types_name_the_key_and_what_was_expected() -> None:
     assert error_of(load_config, "ball_eq", overrides=["env.n_envs=two"]) == (
-        "env.n_envs: expected an integer, found 'two' (string)"
+        "env.n_envs: expected a positive integer, found 'two' (string)"
     )
     assert error_of(load_config, "ball_eq", overrides=["budget.n_episodes=1.5"]) == (
-        "budget.n_episodes: expected an integer or null, found 1.5 (number)"
+        "budget.n_episodes: expected a positive integer or null, found 1.5 (number)"
     )
     assert error_of(load_config, "ball_eq", overrides=["callbacks.evaluation.at_trials=[10, x]"]).startswith(
-        "callbacks.evaluation.at_trials[1]: expected an integer"
+        "callbacks.evaluation.at_trials[1]: expected a positive integer"
     )
     assert error_of(load_config, "ball_eq", overrides=["seeds=0"]).startswith("seeds: expected a list")
     assert error_of(load_config, "ball_eq", overrides=["algo.kwargs=3"]).startswith(
@@ -375,7 +375,7 @@ CLI_ERRORS = {
     ),
     "wrong type": (
         ["--config", "ball_eq", *sets("budget.n_episodes=many")],
-        "budget.n_episodes: expected an integer",
+        "budget.n_episodes: expected a positive integer or null",
     ),
     "missing file": (["--config", "no/such/file.yaml"], "--config: expected a YAML file"),
     "unknown env id": (
