@@ -785,7 +785,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         usage="python -m eqsb3.sweep --config FILE|NAME [--backend local|ray] [--address ADDR] "
         "[--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...] [--dry-run]",
-        epilog="Shipped sweeps: compare_ball (EQ vs Q-learning vs DQN, 5 seeds), paper_ball, paper_goalie.",
+        epilog="Shipped sweeps: compare_ball (EQ vs Q-learning vs DQN, 5 seeds), compare_classic, "
+        "paper_ball, paper_goalie, screen_self_org.",
     )
     add_backend_options(parser, ("local", "ray"), "cells", "sweep")
     parser.add_argument("--no-plot", action="store_true", help="do not write the report at the end")
