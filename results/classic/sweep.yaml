@@ -13,6 +13,27 @@ configs:
     callbacks.growth.enabled: false
     callbacks.unification.enabled: false
   grid: {}
+- config: mountaincar_eq
+  label: mountaincar_fixed_gaussian
+  set:
+    algo.kwargs.learning_rate: 0.5
+    callbacks.growth.enabled: false
+    callbacks.unification.enabled: false
+  grid: {}
+- config: mountaincar_eq
+  label: mountaincar_growth_merge
+  set:
+    algo.kwargs.learning_rate: 0.5
+    callbacks.growth.enabled: true
+    callbacks.growth.coverage: 0.1
+    callbacks.unification.enabled: true
+    callbacks.unification.a: 50.0
+    callbacks.unification.b: 0.5
+    callbacks.unification.beta: 0.05
+    callbacks.unification.threshold: 0.2
+    callbacks.unification.gap_temperature: 0.5
+    callbacks.unification.count_on: episode
+  grid: {}
 - config: mountaincar_dqn
   label: null
   set: {}
@@ -79,7 +100,7 @@ configs:
   label: null
   set: {}
   grid: {}
-seeds: [0, 1, 2, 3]
+seeds: [0, 1, 2, 3, 4]
 envs: null
 set: {}
 grid: {}
