@@ -433,6 +433,7 @@ class ReportConfig:
     labels: dict[str, str] = field(default_factory=dict)  # group -> display name (figures, paper tables)
     colors: dict[str, str] = field(default_factory=dict)  # group -> matplotlib colour
     paper: PaperTask | None = None  # the paper's report of this sweep (python -m eqsb3.report --paper)
+    out: str | None = None  # where python -m eqsb3.sweep writes the paper report (from the cwd)
 
 
 def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:

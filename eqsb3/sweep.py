@@ -5,11 +5,14 @@
     python -m eqsb3.sweep --config configs/compare_ball.yaml              # a process pool, one run per core
     python -m eqsb3.sweep --config compare_ball --backend ray --address auto   # join an existing cluster
     python -m eqsb3.sweep --config compare_ball --seed 0 1 --set budget.n_episodes=20 --dry-run
+    python -m eqsb3.sweep --config paper_ball paper_goalie --log-dir results/paper/runs   # the paper
 
 A *cell* is one base config with one combination of env and grid values, run for one seed:
 an ordinary :func:`eqsb3.train.run` in ``<log-dir>/<sweep>/<group>/``. The keys:
 ``configs/README.md``; the folder, resume, failures (exit 1), Ctrl-C (130): README, "A comparison
-sweep on a laptop"; one sweep at a time holds a folder (a lock).
+sweep on a laptop"; one sweep at a time holds a folder (a lock). Several sweeps run one after
+another; when every one has ``report.paper``, :func:`eqsb3.paper_report.report_paper` follows
+(into ``report.out``; refused on a checkout with uncommitted changes unless ``--force``).
 """
 
 from __future__ import annotations
@@ -45,7 +48,8 @@ from eqsb3 import schema
 from eqsb3.config import check_config, find_config, from_dict, to_dict
 from eqsb3.evaluation import RULES
 from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import ReportConfig, final_metrics, read_json, report_after
+from eqsb3.paper_report import report_paper
+from eqsb3.report import ReportConfig, final_metrics, git_state, manifest, read_json, report_after
 from eqsb3.schema import ConfigError, cli_error
 
 PROG = "eqsb3.sweep"
@@ -500,7 +504,7 @@ def check_backend(
 
 
 def add_backend_options(
-    parser: argparse.ArgumentParser, choices: Sequence[str], what: str, tool: str
+    parser: argparse.ArgumentParser, choices: Sequence[str], what: str, tool: str, nargs: str | None = None
 ) -> None:
     """``--config``, ``--backend``, ``--address``, ``--max-concurrent``, ``--log-dir``, ``--seed``, ``--set``,
     ``--name`` of a many-runs tool.
@@ -508,9 +512,10 @@ def add_backend_options(
     :param choices: the tool's backends, the default first
     :param what: what runs at once (``cells``, ``trials``)
     :param tool: what its config is (``sweep``, ``tune``)
+    :param nargs: ``--config``'s (``+``: several configs, run one after another)
     """
     add = parser.add_argument
-    add("--config", required=True, metavar="FILE|NAME", help=f"the {tool} config (file or name)")
+    add("--config", required=True, nargs=nargs, metavar="FILE|NAME", help=f"the {tool} config (file or name)")
     add("--backend", default=choices[0], choices=choices, help=f"default: {choices[0]}")
     add("--address", metavar="ADDR", help="with --backend ray: join this cluster (auto, HOST:PORT)")
     add("--max-concurrent", type=int, metavar="N", help=f"{what} at once (default: the cores)")
@@ -702,9 +707,8 @@ def locked_sweep(
         done = find_completed(sweep_dir, cell)
         todo += [cell] if done is None else []
         records.append(record | (record_from_run(done) | {"skipped": True} if done is not None else {}))
-    started = time.time()
-    info: dict[str, Any] = {"backend": backend, "address": address, "finished": None}
-    info["started"] = datetime.fromtimestamp(started).isoformat(timespec="seconds")
+    started = time.time()  # the provenance: how to run it again, the commit, clean or not, versions
+    info = manifest(again, started, backend=backend, address=address, finished=None)
     write_summary(sweep_dir, plan, records, info)
     n_skip = len(plan.cells) - len(todo)
     say(f"{plan.name}: {len(records)} cells, {n_skip} done, {len(todo)} to run on {backend} -> {sweep_dir}")
@@ -780,42 +784,80 @@ def spec_data(plan: SweepPlan) -> dict[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m eqsb3.sweep``."""
     parser = argparse.ArgumentParser(
-        description="Run a sweep of ordinary trainer runs (configs x envs x grids x seeds), "
-        "in local worker processes or on Ray.",
+        description="Run sweeps of ordinary trainer runs (configs x envs x grids x seeds), one after "
+        "another, in local worker processes or on Ray.",
         prog=PROG,
-        usage="python -m eqsb3.sweep --config FILE|NAME [--backend local|ray] [--address ADDR] "
-        "[--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...] [--dry-run]",
+        usage="python -m eqsb3.sweep --config FILE|NAME [FILE|NAME ...] [--backend local|ray] "
+        "[--address ADDR] [--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...] "
+        "[--dry-run] [--report-out DIR] [--force]",
         epilog="Shipped sweeps: compare_ball (EQ vs Q-learning vs DQN, 5 seeds), compare_classic, "
-        "paper_ball, paper_goalie, screen_self_org.",
+        "paper_ball, paper_goalie, screen_self_org. When every sweep has report.paper (paper_ball "
+        "paper_goalie), the report at the end is the paper's (python -m eqsb3.report --paper).",
     )
-    add_backend_options(parser, ("local", "ray"), "cells", "sweep")
-    parser.add_argument("--no-plot", action="store_true", help="do not write the report at the end")
-    parser.add_argument("--dry-run", action="store_true", help="list the cells and what resume would skip")
+    add_backend_options(parser, ("local", "ray"), "cells", "sweep", nargs="+")
+    add = parser.add_argument
+    add("--no-plot", action="store_true", help="do not write the report at the end")
+    add("--dry-run", action="store_true", help="list the cells and what resume would skip")
+    add("--report-out", metavar="DIR", help="the paper report's folder (default: the sweeps' report.out)")
+    add("--force", action="store_true", help="the paper report from a checkout with uncommitted changes")
     return parser
+
+
+def paper_out(plans: Sequence[SweepPlan], args: argparse.Namespace) -> Path | None:
+    """Where the paper report of these sweeps goes when every one has ``report.paper`` (else ``None``):
+    ``--report-out``, else the first sweep's ``report.out``, else ``--log-dir``. A checkout with
+    uncommitted changes is refused (:class:`ConfigError`) unless ``--force``: it would not be a result."""
+    if args.no_plot or not all(p.spec.report.paper for p in plans):
+        return None
+    commit, dirty = git_state()
+    if dirty and not args.force:
+        message = f"expected a clean checkout for the paper report, found uncommitted changes (at {commit})"
+        raise ConfigError("--force", f"{message}: commit them, or pass --force (the manifest says dirty)")
+    return Path(args.report_out or plans[0].spec.report.out or args.log_dir)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.sweep``."""
     args = build_parser().parse_args(argv)
+    started, status = time.time(), 0
+    done: list[SweepResult] = []
     try:  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C
         with handling_sigint(signal.default_int_handler, signal.SIGTERM):
             check_backend(args.backend, args.address, args.max_concurrent)
-            plan = load_sweep(args.config, overrides=args.set, seeds=args.seed, name=args.name)
-            if args.dry_run:
+            if args.name is not None and len(args.config) > 1:
+                raise ConfigError("--name", f"expected one --config with it, found {len(args.config)}")
+            plans = [load_sweep(c, overrides=args.set, seeds=args.seed, name=args.name) for c in args.config]
+            for plan in plans if args.dry_run else []:
                 sweep_dir = Path(args.log_dir) / plan.name
                 for cell in plan.cells:
-                    done = find_completed(sweep_dir, cell) if sweep_dir.is_dir() else None
-                    state = f"done: {done}" if done is not None else "to run"
+                    found = find_completed(sweep_dir, cell) if sweep_dir.is_dir() else None
+                    state = f"done: {found}" if found is not None else "to run"
                     algo, overrides = cell.config["algo"]["name"], "; ".join(cell.overrides) or "-"
-                    print(f"{cell.key}\t{algo}\t{overrides}\t{state}")
+                    key = f"{plan.name}/{cell.key}" if len(plans) > 1 else cell.key
+                    print(f"{key}\t{algo}\t{overrides}\t{state}")
+            if args.dry_run:
                 return 0
-            plot = False if args.no_plot else None
-            result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
+            out, plot = paper_out(plans, args), False if args.no_plot else None
+            for plan in plans:
+                done.append(
+                    run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
+                )
+                status = max(status, done[-1].exit_status)
+                if done[-1].interrupted:
+                    print(f"{PROG}: interrupted", file=sys.stderr)
+                    return status
+            if out is not None:
+                command = " ".join(["python -m eqsb3.sweep", *(sys.argv[1:] if argv is None else argv)])
+                info = manifest(command, started, backend=args.backend, overrides=args.set, forced=args.force)
+                try:
+                    written = report_paper([result.sweep_dir for result in done], out, info)
+                except (FileNotFoundError, ValueError) as exc:  # its runs are done: exit 1
+                    print(f"{PROG}: error: the paper report: {schema.one_line(exc)}", file=sys.stderr)
+                    return max(status, EXIT_FAILED_CELLS)
+                print(f"{PROG}: the paper report: {len(written)} files -> {out}")
     except (ConfigError, KeyboardInterrupt) as exc:
         return cli_error(PROG, exc)
-    if result.interrupted:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-    return result.exit_status
+    return status
 
 
 if __name__ == "__main__":

@@ -1,14 +1,12 @@
-"""The paper's reproduction: its two sweep configs, the report, and scripts/reproduce_paper.py end to end."""
+"""The paper's reproduction: its two sweep configs, the report, and the one sweep command end to end."""
 
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 import yaml
@@ -38,15 +36,6 @@ PNGS += ("goalie_allocation", "goalie_allocation_seeds")
 def read_csv(path: Path) -> list[dict[str, str]]:
     with open(path, newline="", encoding="utf-8") as fh:
         return list(csv.DictReader(fh))
-
-
-def script() -> ModuleType:
-    """scripts/reproduce_paper.py as a module (loaded from its file, not from sys.path)."""
-    spec = importlib.util.spec_from_file_location("reproduce_paper", REPO / "scripts" / "reproduce_paper.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("name", ["ball_eq_paper", "goalie_eq_paper"])
@@ -117,19 +106,31 @@ def test_goalie_metrics_recover_the_saved_shot_length() -> None:
 def test_a_dirty_checkout_is_refused_unless_forced(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    module = script()
-    monkeypatch.setattr(module, "git_state", lambda where=None: ("abc1234", True))
-    assert module.main(["--out", str(tmp_path / "out"), "--report-only"]) == 2
+    from eqsb3 import sweep
+
+    monkeypatch.setattr(sweep, "git_state", lambda where=None: ("abc1234", True))
+    out, log_dir = tmp_path / "out", tmp_path / "runs"
+    args = ["--config", "paper_ball", "paper_goalie", "--report-out", str(out), "--log-dir", str(log_dir)]
+    assert sweep.main(args) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "uncommitted changes (at abc1234)" in err and "--force" in err
-    assert not (tmp_path / "out").exists()
-    # forced: it goes on (and here finds no sweep folders to report on)
-    assert module.main(["--out", str(tmp_path / "out"), "--report-only", "--force"]) == 1
+    assert not out.exists() and not log_dir.exists()
+    assert sweep.main([*args, "--dry-run"]) == 0  # listing the cells is no report
+    # not every sweep a paper one, or no report: no paper report, nothing refused (nothing run either)
+    monkeypatch.setattr(sweep, "run_sweep", lambda *a: sweep.SweepResult(tmp_path, []))
+    assert sweep.main([*args, "--no-plot"]) == 0
+    assert sweep.main(["--config", "paper_ball", "compare_ball", "--log-dir", str(log_dir)]) == 0
+    # forced: it goes on (and here finds no runs to report on: exit 1, one line)
+    capsys.readouterr()
+    assert sweep.main([*args, "--force"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the paper report" in err and not out.exists()
 
 
 def test_one_command_runs_both_sweeps_and_writes_the_report(tmp_path: Path) -> None:
     out = tmp_path / "paper"
-    cmd = [sys.executable, str(REPO / "scripts" / "reproduce_paper.py"), "--force", "--out", str(out)]
+    cmd = [sys.executable, "-m", "eqsb3.sweep", "--config", "paper_ball", "paper_goalie", "--force"]
+    cmd += ["--report-out", str(out), "--log-dir", str(out / "runs")]
     cmd += ["--seed", "0", "1", *(a for t in TINY for a in ("--set", t))]
     proc = subprocess.run(cmd, cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -176,6 +176,8 @@ def test_a_failing_cell_is_reported_and_the_rest_finish(local_sweep: SweepResult
         assert record["run_dir"] is None  # the constructor refused it: no run folder, as in the trainer
     summary = json.loads((local_sweep.sweep_dir / "sweep_summary.json").read_text())
     assert summary["counts"] == {"completed": 4, "failed": 2}
+    assert {"command", "commit", "dirty", "versions", "started", "finished"} <= set(summary)  # provenance
+    assert summary["command"].startswith("python -m eqsb3.sweep --config ")
     assert [c["cell"] for c in summary["cells"]] == [c["cell"] for c in local_sweep.records]
     csv_text = (local_sweep.sweep_dir / "sweep_summary.csv").read_text()
     assert csv_text.count("\n") == 7 and "broken/seed1" in csv_text

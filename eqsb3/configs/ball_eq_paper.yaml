@@ -2,7 +2,7 @@
 # Gaussian basis functions plus unification with the paper's parameters, the unnormalized
 # output of eq. 3 and zero initial weights. Its greedy policy (predict(deterministic=True))
 # can spin in place: the paper acts by the Boltzmann rule (eq. 27), and so should its
-# evaluation (rule "stochastic"). scripts/reproduce_paper.py reports it as "EQ (paper)";
+# evaluation (rule "stochastic"). The paper report shows it as "EQ (paper)";
 # ball_eq.yaml is the project's coherent EQ (scale-free unification, growth).
 env:
   id: eqsb3/BallChase-v0        # the paper's ball task: 2-D camera view of the ball, 5 actions

@@ -1,7 +1,7 @@
 # EQ-learning on the goalie task (paper, section 4) exactly as the paper has it: 1-D angle
 # sensor, 8 Gaussians plus unification with the paper's parameters (eq. 33), the
 # unnormalized output of eq. 3 and zero initial weights. The paper ends with four functions
-# (left fast, left slow, right slow, right fast). scripts/reproduce_paper.py reports it as
+# (left fast, left slow, right slow, right fast). The paper report shows it as
 # "EQ (paper)"; goalie_eq.yaml is the shipped default, which may differ. The paper's Fig. 5
 # (the first allocation) is lost: the grid covers the angles a shot can produce, as goalie_eq.
 env:

@@ -1,5 +1,6 @@
 # The paper's ball experiment (section 3), reproduced with python -m eqsb3.sweep and reported by
-# python -m eqsb3.report --paper (scripts/reproduce_paper.py runs both): tabular Q-learning,
+# python -m eqsb3.report --paper (python -m eqsb3.sweep --config paper_ball paper_goalie runs both
+# sweeps, then the report into report.out): tabular Q-learning,
 # EQ as the paper has it, EQ with the shipped settings (ball_eq) and SB3's DQN, 10 seeds each,
 # the mean steps to get the ball after 10 ... 200 trials over 200 fixed random placements by
 # both action rules, and the final models in five robustness conditions.
@@ -31,6 +32,7 @@ set:                            # every cell: the paper's protocol
   logging.log_interval: 1                  # eq/n_basis after every trial (progress.csv)
 plot: true
 report:                         # what python -m eqsb3.report --paper shows of this sweep
+  out: results/paper            # where python -m eqsb3.sweep writes it (from the cwd; --report-out)
   labels: {qlearning: Q-learning, eq_paper: EQ (paper), eq: EQ (shipped config), dqn: DQN}
   colors: {qlearning: "tab:orange", eq_paper: "tab:blue", eq: "tab:green", dqn: "tab:purple"}
   paper:

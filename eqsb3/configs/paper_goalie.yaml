@@ -1,5 +1,6 @@
 # The paper's goalie experiment (section 4), reproduced with python -m eqsb3.sweep and reported
-# by python -m eqsb3.report --paper (scripts/reproduce_paper.py runs both): tabular Q-learning,
+# by python -m eqsb3.report --paper (python -m eqsb3.sweep --config paper_ball paper_goalie runs
+# both sweeps, then the report into report.out): tabular Q-learning,
 # EQ as the paper has it, EQ with the shipped settings (goalie_eq) and SB3's DQN, 10 seeds
 # each, the save rate after 10 ... 300 shots over 200 fixed random shots by both action rules,
 # the final allocations, and the final models in four robustness conditions.
@@ -27,6 +28,7 @@ set:                            # every cell: the paper's protocol
   logging.log_interval: 1                  # eq/n_basis after every trial (progress.csv)
 plot: true
 report:                         # what python -m eqsb3.report --paper shows of this sweep
+  out: results/paper            # where python -m eqsb3.sweep writes it (from the cwd; --report-out)
   labels: {qlearning: Q-learning, eq_paper: EQ (paper), eq: EQ (shipped config), dqn: DQN}
   colors: {qlearning: "tab:orange", eq_paper: "tab:blue", eq: "tab:green", dqn: "tab:purple"}
   paper:
