@@ -25,13 +25,13 @@ from pathlib import Path
 
 import numpy as np
 from gymnasium.wrappers import RenderCollection
-from stable_baselines3.common.vec_env import VecNormalize
 
-from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, sidecar, vec_normalize_kwargs
+from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, vec_normalize_kwargs
 from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate, make_eval_env
-from eqsb3.schema import cli_error, one_line
+from eqsb3.schema import check_positive, cli_error, one_line
 from eqsb3.serialization import LOAD_ERRORS
+from eqsb3.train import load_statistics
 
 PROG = "eqsb3.enjoy"
 VIDEO_FORMATS = (".gif", ".mp4")
@@ -100,8 +100,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.enjoy`` (exit status 2 on a usage error or an unreadable model)."""
     args = build_parser().parse_args(argv)
     try:
-        if args.episodes < 1:
-            raise ConfigError("--episodes", f"expected a positive integer, found {args.episodes}")
+        check_positive("--episodes", args.episodes, allow_none=False)
         if args.video is not None:
             check_video_support(args.video)
         config = load_run(args.run)
@@ -109,32 +108,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not model_path.is_file():
             raise ConfigError("--model", f"expected a model .zip, found no file {str(model_path)!r}")
         algo_cls = resolve_algorithm(config.algo.name)
+        import eqsb3  # noqa: F401  (registers the paper's envs)
+
+        try:
+            extra = {"allow_pickle": True} if args.allow_pickle and issubclass(algo_cls, EQ) else {}
+            model = algo_cls.load(model_path, device=config.algo.device, **extra)
+        except LOAD_ERRORS as exc:
+            text = one_line(exc)
+            text = text if text.startswith(str(model_path)) else f"{model_path}: {text}"
+            raise ConfigError("--model", f"expected a readable model file, found {text}") from None
+        wrapper = partial(RenderCollection, pop_frames=False, reset_clean=False) if args.video else None
+        env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
+        if vec_normalize_kwargs(config) is not None:  # the run's statistics, frozen (as RL Zoo's enjoy)
+            env = load_statistics(model_path, env, "--model")
+            env.training = env.norm_reward = False
     except ConfigError as exc:
         return cli_error(PROG, exc)
-
-    import eqsb3  # noqa: F401  (registers the paper's envs)
-
-    try:
-        extra = {"allow_pickle": True} if args.allow_pickle and issubclass(algo_cls, EQ) else {}
-        model = algo_cls.load(model_path, device=config.algo.device, **extra)
-    except LOAD_ERRORS as exc:
-        text = one_line(exc)
-        if not text.startswith(str(model_path)):
-            text = f"{model_path}: {text}"
-        print(f"{PROG}: error: --model: expected a readable model file, found {text}", file=sys.stderr)
-        return 2
-    wrapper = partial(RenderCollection, pop_frames=False, reset_clean=False) if args.video else None
-    env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
-    if vec_normalize_kwargs(config) is not None:  # the run's statistics, frozen (as RL Zoo's enjoy)
-        stats = sidecar(model_path, "vecnormalize_", "pkl")
-        try:
-            env = VecNormalize.load(str(stats), env)
-        except LOAD_ERRORS as exc:
-            env.close()
-            found = f"found {stats}: {one_line(exc)}"
-            print(f"{PROG}: error: --model: expected its VecNormalize statistics, {found}", file=sys.stderr)
-            return 2
-        env.training = env.norm_reward = False
     rule = "greedy" if args.deterministic else "stochastic"
     try:
         result = evaluate(model, env, n_episodes=args.episodes, rule=rule, seed=args.seed)

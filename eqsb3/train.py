@@ -133,13 +133,19 @@ def make_env(config: Config, seed: int, checkpoint: Path | None = None) -> VecEn
         return env
     if checkpoint is None:
         return construct("env.normalize", "VecNormalize", VecNormalize, env, **normalize)
+    return load_statistics(checkpoint, env, "resume")
+
+
+def load_statistics(checkpoint: Path, env: VecEnv, key: str) -> VecNormalize:
+    """``env`` in the VecNormalize statistics saved beside a checkpoint or ``model.zip`` (``env.normalize``);
+    when they cannot be read the env is closed and :class:`ConfigError` names ``key``."""
     stats = sidecar(checkpoint, "vecnormalize_", "pkl")
     try:
         return VecNormalize.load(str(stats), env)
     except LOAD_ERRORS as exc:
         _close(env)
         expected = "expected the VecNormalize statistics of the checkpoint (env.normalize)"
-        raise ConfigError("resume", f"{expected}, found {stats}: {one_line(exc)}") from None
+        raise ConfigError(key, f"{expected}, found {stats}: {one_line(exc)}") from None
 
 
 class WorkerIgnoresSigint(gym.Wrapper):

@@ -503,7 +503,7 @@ def test_vecnormalize_is_saved_evaluated_with_resumed_and_enjoyed(
     np.testing.assert_allclose(np.concatenate([obs for obs, _ in calls]), expected, rtol=1e-5, atol=1e-5)
     (run_dir / "checkpoints" / "model_vecnormalize_512_steps.pkl").unlink()
     assert enjoy.main(["--run", str(run_dir), "--model", model]) == 2
-    assert "--model: expected its VecNormalize statistics" in capsys.readouterr().err
+    assert "--model: expected the VecNormalize statistics" in capsys.readouterr().err
     assert train.main(["--resume", model, "--log-dir", str(tmp_path / "c")]) == 2
     assert "resume: expected the VecNormalize statistics of the checkpoint" in capsys.readouterr().err
     assert run_dirs(tmp_path / "c") == []
