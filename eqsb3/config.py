@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from eqsb3.schema import (
     UNKNOWN_KEY_HINTS,
     ConfigError,
+    NonNegativeInt,
     PositiveInt,
     apply_overrides,
     build,
@@ -148,7 +149,7 @@ class EvaluationConfig:
     at_trials: list[PositiveInt] | None = field(default_factory=lambda: [10, 20, 30, 40, 50, 100, 150, 200])
     every_steps: PositiveInt | None = None  #: also every this many env steps
     n_episodes: PositiveInt = 100  #: random placements per evaluation (the paper: 1000)
-    seed: int = 12345  #: seeds the placements and the stochastic rule's draws, the same every time
+    seed: NonNegativeInt = 12345  #: seeds the placements and the stochastic rule's draws, the same every time
     #: ``greedy`` (``deterministic=True``) and/or ``stochastic`` (for EQ the Boltzmann rule, eq. 27)
     rules: list[Literal["greedy", "stochastic"]] = field(default_factory=lambda: ["greedy", "stochastic"])
     n_envs: PositiveInt = 1  #: evaluation envs stepped together (results depend on it)
@@ -222,8 +223,6 @@ def _check_values(config: Config) -> None:
         raise ConfigError(
             "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
         )
-    if ev.seed < 0:
-        raise ConfigError("callbacks.evaluation.seed", f"expected a non-negative integer, found {ev.seed}")
     uni = config.callbacks.unification
     if not 0.0 <= uni.beta <= 1.0:
         raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")

@@ -24,8 +24,8 @@ import yaml
 
 EXIT_CONFIG_ERROR, EXIT_INTERRUPTED = 2, 130  # of every command-line tool
 NEWLINE_END = "\n..."  # what yaml.safe_dump adds after a plain scalar
-#: An integer of at least 1, as a type hint of a schema field (:func:`convert` checks the range).
-PositiveInt = Annotated[int, "positive"]
+#: An integer of at least 1 / at least 0, as a type hint of a schema field (:func:`convert` checks it).
+PositiveInt, NonNegativeInt = Annotated[int, 1], Annotated[int, 0]
 #: Extra text for an unknown key of a given dataclass (``{key}`` is the key), e.g. where it belongs.
 UNKNOWN_KEY_HINTS: dict[type, str] = {}
 
@@ -52,7 +52,7 @@ def describe_type(tp: Any) -> str:
     if tp is Any:
         return "any value"
     if origin is Annotated:
-        return "a positive integer"
+        return "a positive integer" if get_args(tp)[1] == 1 else "an integer >= 0"
     if origin in (Union, types.UnionType):
         args = get_args(tp)
         parts = [describe_type(a) for a in args if a is not type(None)]
@@ -100,8 +100,8 @@ def convert(value: Any, tp: Any, key: str) -> Any:
     expected = f"expected {describe_type(tp)}, found {describe_value(value)}"
     if tp is Any:
         return value
-    if origin is Annotated:  # PositiveInt
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+    if origin is Annotated:  # PositiveInt, NonNegativeInt: the least value
+        if isinstance(value, bool) or not isinstance(value, int) or value < get_args(tp)[1]:
             raise ConfigError(key, expected)
         return value
     if dataclasses.is_dataclass(tp):

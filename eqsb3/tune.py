@@ -72,7 +72,7 @@ class SamplerConfig:
     """Optuna's TPE sampler: its ``seed`` (``None``: not reproducible) and its random trials first."""
 
     seed: int | None = 0
-    n_startup_trials: int = 10
+    n_startup_trials: schema.NonNegativeInt = 10
 
 
 @dataclass
@@ -205,8 +205,6 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
     spec.name = spec.name if spec.name is not None else name or "tune"
     schema.check_folder_name("name", spec.name)
     schema.check_seeds("seeds", spec.seeds)
-    if (startup := spec.sampler.n_startup_trials) < 0:
-        raise ConfigError("sampler.n_startup_trials", f"expected 0 or more, found {startup}")
     if not spec.space:
         raise ConfigError("space", "expected at least one key to tune, found none")
     space = {key: schema.build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}

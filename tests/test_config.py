@@ -185,6 +185,10 @@ def test_wrong_types_name_the_key_and_what_was_expected() -> None:
         "callbacks.evaluation.at_trials[1]: expected a positive integer"
     )
     assert error_of(load_config, "ball_eq", overrides=["seeds=0"]).startswith("seeds: expected a list")
+    assert error_of(load_config, "ball_eq", overrides=["callbacks.evaluation.seed=-1"]) == (
+        "callbacks.evaluation.seed: expected an integer >= 0, found -1 (integer)"
+    )
+    assert from_dict({"callbacks": {"evaluation": {"seed": 0}}}).callbacks.evaluation.seed == 0
     assert error_of(load_config, "ball_eq", overrides=["algo.kwargs=3"]).startswith(
         "algo.kwargs: expected a mapping"
     )

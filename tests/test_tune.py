@@ -153,6 +153,7 @@ def write_tune(tmp_path: Path, **changes: Any) -> str:
         ({"objective": {"after_trials": 3}}, "objective.after_trials", "evaluation point"),
         ({"config": "no_such_config"}, "config", "shipped config name"),
         ({"n_trials": 0}, "n_trials", "positive"),
+        ({"sampler": {"n_startup_trials": -1}}, "sampler.n_startup_trials", "expected an integer >= 0"),
     ],
 )
 def test_config_errors_are_one_line(
