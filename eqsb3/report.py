@@ -211,12 +211,9 @@ def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()
     return rows
 
 
-def fmt(value: float | None, digits: int = 1, half: float = math.nan, scale: float = 1.0) -> str:
-    """A number for a table: ``–`` for none or NaN, ``m ± h`` with an interval."""
-    if value is None or math.isnan(value):
-        return "–"
-    text = f"{value * scale:.{digits}f}"
-    return text if math.isnan(half) else f"{text} ± {half * scale:.{digits}f}"
+def fmt(value: float | None, digits: int = 1, scale: float = 1.0) -> str:
+    """A number for a table (``–`` for none or NaN; with an interval: :func:`fmt_ci`)."""
+    return "–" if value is None or math.isnan(value) else f"{value * scale:.{digits}f}"
 
 
 def md_table(header: Sequence[str], body: Iterable[Sequence[str]], align: str = "") -> list[str]:
