@@ -808,6 +808,9 @@ def paper_out(plans: Sequence[SweepPlan], args: argparse.Namespace) -> Path | No
     ``--report-out``, else the first sweep's ``report.out``, else ``--log-dir``. A checkout with
     uncommitted changes is refused (:class:`ConfigError`) unless ``--force``: it would not be a result."""
     if args.no_plot or not all(p.spec.report.paper for p in plans):
+        if args.report_out is not None:
+            found = "--no-plot" if args.no_plot else "a sweep without it"
+            raise ConfigError("--report-out", f"expected sweeps that all have report.paper, found {found}")
         return None
     commit, dirty = git_state()
     if dirty and not args.force:

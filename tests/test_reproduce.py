@@ -110,7 +110,8 @@ def test_a_dirty_checkout_is_refused_unless_forced(
 
     monkeypatch.setattr(sweep, "git_state", lambda where=None: ("abc1234", True))
     out, log_dir = tmp_path / "out", tmp_path / "runs"
-    args = ["--config", "paper_ball", "paper_goalie", "--report-out", str(out), "--log-dir", str(log_dir)]
+    sweeps = ["--config", "paper_ball", "paper_goalie", "--log-dir", str(log_dir)]
+    args = [*sweeps, "--report-out", str(out)]
     assert sweep.main(args) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "uncommitted changes (at abc1234)" in err and "--force" in err
@@ -118,8 +119,13 @@ def test_a_dirty_checkout_is_refused_unless_forced(
     assert sweep.main([*args, "--dry-run"]) == 0  # listing the cells is no report
     # not every sweep a paper one, or no report: no paper report, nothing refused (nothing run either)
     monkeypatch.setattr(sweep, "run_sweep", lambda *a: sweep.SweepResult(tmp_path, []))
-    assert sweep.main([*args, "--no-plot"]) == 0
+    assert sweep.main([*sweeps, "--no-plot"]) == 0
     assert sweep.main(["--config", "paper_ball", "compare_ball", "--log-dir", str(log_dir)]) == 0
+    capsys.readouterr()
+    assert sweep.main(["--config", "paper_ball", "compare_ball", "--report-out", str(out)]) == 2
+    assert (
+        "--report-out: expected sweeps that all have report.paper, found a sweep" in capsys.readouterr().err
+    )
     # forced: it goes on (and here finds no runs to report on: exit 1, one line)
     capsys.readouterr()
     assert sweep.main([*args, "--force"]) == 1
