@@ -1,9 +1,9 @@
 # The paper's ball experiment (section 3), reproduced with python -m eqsb3.sweep and reported by
-# python -m eqsb3.report --paper (python -m eqsb3.sweep --config paper_ball paper_goalie runs both
-# sweeps, then the report into report.out): tabular Q-learning,
-# EQ as the paper has it, EQ with the shipped settings (ball_eq) and SB3's DQN, 10 seeds each,
-# the mean steps to get the ball after 10 ... 200 trials over 200 fixed random placements by
-# both action rules, and the final models in five robustness conditions.
+# python -m eqsb3.report --paper (python -m eqsb3.sweep --config paper_ball paper_goalie runs
+# both sweeps, then that report into report.out): tabular Q-learning, EQ as the paper has it,
+# EQ with the shipped settings (ball_eq) and SB3's DQN, 10 seeds each, the mean steps to get the
+# ball after 10 ... 200 trials over 200 fixed random placements by both action rules, and the
+# final models in five robustness conditions.
 name: paper_ball
 configs:                        # label: the group's folder and its name in the report
   - {config: ball_qlearning, label: qlearning}   # EQ with a 4 x 4 rectangular basis: Q-learning

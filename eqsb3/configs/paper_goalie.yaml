@@ -1,9 +1,9 @@
 # The paper's goalie experiment (section 4), reproduced with python -m eqsb3.sweep and reported
 # by python -m eqsb3.report --paper (python -m eqsb3.sweep --config paper_ball paper_goalie runs
-# both sweeps, then the report into report.out): tabular Q-learning,
-# EQ as the paper has it, EQ with the shipped settings (goalie_eq) and SB3's DQN, 10 seeds
-# each, the save rate after 10 ... 300 shots over 200 fixed random shots by both action rules,
-# the final allocations, and the final models in four robustness conditions.
+# both sweeps, then that report into report.out): tabular Q-learning, EQ as the paper has it,
+# EQ with the shipped settings (goalie_eq) and SB3's DQN, 10 seeds each, the save rate after
+# 10 ... 300 shots over 200 fixed random shots by both action rules, the final allocations, and
+# the final models in four robustness conditions.
 name: paper_goalie
 configs:                        # label: the group's folder and its name in the report
   - {config: goalie_qlearning, label: qlearning}   # 8 rectangular cells: Q-learning
