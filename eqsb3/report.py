@@ -211,12 +211,9 @@ def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()
     return rows
 
 
-def fmt(value: float | None, digits: int = 1, half: float = math.nan, scale: float = 1.0) -> str:
-    """A number for a table: ``–`` for none or NaN, ``m ± h`` with an interval."""
-    if value is None or math.isnan(value):
-        return "–"
-    text = f"{value * scale:.{digits}f}"
-    return text if math.isnan(half) else f"{text} ± {half * scale:.{digits}f}"
+def fmt(value: float | None, digits: int = 1, scale: float = 1.0) -> str:
+    """A number for a table (``–`` for none or NaN; with an interval: :func:`fmt_ci`)."""
+    return "–" if value is None or math.isnan(value) else f"{value * scale:.{digits}f}"
 
 
 def md_table(header: Sequence[str], body: Iterable[Sequence[str]], align: str = "") -> list[str]:
@@ -433,6 +430,7 @@ class ReportConfig:
     labels: dict[str, str] = field(default_factory=dict)  # group -> display name (figures, paper tables)
     colors: dict[str, str] = field(default_factory=dict)  # group -> matplotlib colour
     paper: PaperTask | None = None  # the paper's report of this sweep (python -m eqsb3.report --paper)
+    out: str | None = None  # where python -m eqsb3.sweep writes the paper report (from the cwd)
 
 
 def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
