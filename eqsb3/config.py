@@ -418,6 +418,13 @@ def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[st
             raise ConfigError(f"{key}.{name}", f"{expected}, found an unknown one")
 
 
+#: constructor annotations (evaluated, or strings under ``from __future__ import annotations``)
+#: whose values :func:`check_config` checks with :func:`~eqsb3.schema.convert`
+SCALAR_TYPES: dict[Any, type] = {t: t for t in (int, float, bool, str)} | {
+    t.__name__: t for t in (int, float, bool, str)
+}
+
+
 def check_config(config: Config) -> Config:
     """Check what needs imports, and fill in ``algo.policy`` when it is null.
 
@@ -464,6 +471,10 @@ def check_config(config: Config) -> Config:
             expected = f"expected it in {RESERVED_ALGO_KWARGS[name]} (the trainer sets it)"
             raise ConfigError(f"algo.kwargs.{name}", f"{expected}, found it here")
     _check_kwargs("algo.kwargs", algo_cls, algo_kwargs(config), skip=())
+    params = inspect.signature(algo_cls.__init__).parameters  # annotations as written, not evaluated
+    for name, value in config.algo.kwargs.items():  # plain numbers, flags, names: checked here
+        if (tp := SCALAR_TYPES.get(params[name].annotation if name in params else None)) is not None:
+            convert(value, tp, f"algo.kwargs.{name}")
     if (normalize := vec_normalize_kwargs(config)) is not None:
         _check_kwargs("env.normalize", VecNormalize, normalize, skip=("venv",))
         hints = typing.get_type_hints(VecNormalize.__init__)

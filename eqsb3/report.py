@@ -436,7 +436,8 @@ class ReportConfig:
 def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """A run's greedy evaluations, and: env steps to the first whose mean return reaches ``threshold``
     (``None``: never), the last one's return, the final basis count, env steps/s of training
-    (``status.json``'s steps over its wall-clock less ``time/eval_time_s``), the wall-clock."""
+    (the steps this run trained, ``status.json``'s ``timesteps`` less ``timesteps_at_start``, over
+    its wall-clock less ``time/eval_time_s``), the wall-clock."""
     path, s = run.run_dir / "evaluations.csv", run.status
     rows = [r for r in (read_evaluations(path) if path.is_file() else []) if r["rule"] == "greedy"]
     greedy = sorted(rows, key=lambda r: r["timesteps"])
@@ -448,7 +449,8 @@ def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]],
         "steps_to_threshold": next((r["timesteps"] for r in greedy if r["mean_reward"] >= threshold), None)
     }
     out |= {"last_return": greedy[-1]["mean_reward"] if greedy else None, "n_basis": s.get("n_basis")}
-    out["steps_per_s"] = (s.get("timesteps") or 0) / training if training > 0 else math.nan
+    trained = (s.get("timesteps") or 0) - (s.get("timesteps_at_start") or 0)  # by this run (a resume)
+    out["steps_per_s"] = trained / training if training > 0 else math.nan
     return greedy, out | {"wall_time_s": wall}
 
 

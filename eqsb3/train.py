@@ -328,6 +328,7 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         _close(env)
         raise
     run_dir = make_run_dir(log_dir, run_config, seed)
+    first = {"timesteps_at_start": int(model.num_timesteps)}  # > 0 after a resume
     try:
         callbacks, named = build_callbacks(run_config, run_dir, initial_trials, checkpoint)
     except BaseException:  # a config error found this late still leaves no run folder behind
@@ -341,7 +342,7 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         repeat = f"python -m eqsb3.train --config {run_dir / 'config.yaml'}"
         header = f"Resolved config of run {run_dir.name}; repeat it with\n{repeat}"
         write_text_atomic(run_dir / "config.yaml", dump_config(run_config, header=header))
-        _write_status(run_dir, "running", run_config, seed, model, initial_trials, started)
+        _write_status(run_dir, "running", run_config, seed, model, initial_trials, started, **first)
         formats = ["csv", *(["tensorboard"] if run_config.logging.tensorboard else [])]
         formats += ["stdout"] if run_config.logging.verbose else []
         model.set_logger(configure(str(run_dir), formats))
@@ -365,9 +366,9 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
             try:
                 trials = named["counter"].n_trials
                 if status == "failed":
-                    _write_status(run_dir, status, run_config, seed, model, trials, started)
+                    _write_status(run_dir, status, run_config, seed, model, trials, started, **first)
                 else:
-                    result = _finish(run_dir, status, run_config, seed, model, named, started)
+                    result = _finish(run_dir, status, run_config, seed, model, named, started, first)
             finally:
                 _close(env)
                 if "evaluation" in named:
@@ -398,7 +399,7 @@ def _write_status(
 
 def _finish(
     run_dir: Path, status: str, config: Config, seed: int, model: BaseAlgorithm, named: dict[str, Any],
-    started: float,
+    started: float, first: dict[str, int],
 ) -> RunResult:  # fmt: skip
     """Save the final model and state, write status.json and print the summary."""
     evaluation, n_basis = named.get("evaluation"), getattr(model.policy, "n_basis", None)
@@ -418,7 +419,7 @@ def _finish(
         final[rule] = {k: row[k] for k in FINAL_KEYS} | {
             "success_rate": None if math.isnan(r.success_rate) else r.success_rate
         }
-    extra = {"final_evaluation": final, "n_basis": result.n_basis}
+    extra = {"final_evaluation": final, "n_basis": result.n_basis, **first}
     _write_status(run_dir, status, config, seed, model, result.trials, started, **extra)
     result.wall_time = time.time() - started
     print(summary(result, config), flush=True)

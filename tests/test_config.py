@@ -400,6 +400,14 @@ CLI_ERRORS = {
         ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=lin_fast")],
         "algo.kwargs.clip_range: expected lin_<number>, found 'lin_fast'",
     ),
+    "a schedule where a number goes": (
+        ["--config", "ball_eq", *sets("algo.kwargs.temperature=lin_0.1")],
+        "algo.kwargs.temperature: expected a number, found 'lin_0.1' (string)",
+    ),
+    "a wrong type for a baseline's argument": (
+        ["--config", "cartpole_dqn", *sets("algo.kwargs.buffer_size=1.5")],
+        "algo.kwargs.buffer_size: expected an integer, found 1.5",
+    ),
     "rejected by a callback": (
         ["--config", "ball_eq", *sets("callbacks.unification.temperature=-1")],
         "callbacks.unification: expected values UnificationCallback accepts, found an error:",

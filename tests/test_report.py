@@ -185,3 +185,12 @@ def test_threshold_report_of_a_tiny_cartpole_sweep(tmp_path: Path) -> None:
     for name in ("thresholds.md", "greedy_curves.png", "basis_curves.png", "thresholds_runs.csv"):
         assert (folder / name).is_file()
     assert f"| {len(reached)} of 2 |" in (folder / "thresholds.md").read_text()
+    # a resumed run: its steps/s counts only the steps it trained itself (after the checkpoint)
+    resumed = sorted(folder.glob("eq/*_seed*"))[1] / "status.json"
+    status = json.loads(resumed.read_text())
+    resumed.write_text(json.dumps(status | {"timesteps_at_start": 1000}))
+    assert main([str(folder)]) == 0
+    with open(folder / "thresholds.csv", newline="") as fh:
+        (row,) = list(csv.DictReader(fh))
+    speeds[1] *= (status["timesteps"] - 1000) / status["timesteps"]
+    assert float(row["steps_per_s"]) == pytest.approx(np.mean(speeds))

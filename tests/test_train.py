@@ -163,7 +163,7 @@ def test_resume_from_a_checkpoint(eq_run: Path, tmp_path: Path) -> None:
     assert status["status"] == "completed"
     assert status["resumed_from"] == str(checkpoint.resolve())
     assert status["trials"] == 9
-    assert status["timesteps"] > at["timesteps"]
+    assert status["timesteps"] > at["timesteps"] == status["timesteps_at_start"]
     rows = read_evaluations(run_dir / "evaluations.csv")
     assert all(r["trials"] > at["trials"] for r in rows)
     assert all(r["timesteps"] > at["timesteps"] for r in rows)
