@@ -77,7 +77,7 @@ def test_default_config_is_ball_eq_with_the_papers_parameters() -> None:
     # the paper's gamma; alpha and T chosen by the self-organization screen (README, "Self-organization")
     assert config.algo.kwargs == {"learning_rate": 0.75, "gamma": 0.99, "temperature": 0.01}
     assert config.algo.policy_kwargs["basis"] == "gaussian"
-    assert "grid" not in config.algo.policy_kwargs  # the default grid; none on infinite bounds
+    assert config.algo.policy_kwargs["grid"] == [5, 2]  # a coarse start (the grid screen, README)
     uni = config.callbacks.unification
     assert (uni.enabled, uni.b, uni.beta, uni.threshold) == (True, 0.5, 0.05, 0.2)
     # the size is the criterion's: no floor; scale-free similarity and counter; growth

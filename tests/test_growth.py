@@ -213,6 +213,7 @@ def test_trainer_runs_ball_eq_on_cartpole_with_no_centres(tmp_path: Path) -> Non
 
     argv = ["--config", "ball_eq", "--log-dir", str(tmp_path), "--set", "env.id=CartPole-v1"]
     for key in (
+        "algo.policy_kwargs.grid=null",  # the ball's 5 x 2 grid: no grid, no centres
         "budget.n_episodes=5",
         "callbacks.evaluation.at_trials=[5]",
         "callbacks.evaluation.n_episodes=2",

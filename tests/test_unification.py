@@ -370,8 +370,8 @@ def test_ball_eq_save_load_and_resume_with_several_functions_left(tmp_path: Path
     env = make_vec_env("eqsb3/BallChase-v0", n_envs=1, seed=0)
     model = EQ("RBFPolicy", env, policy_kwargs=policy_kwargs, seed=0, **kwargs)
     cb = _ball_eq_callback(uni)
-    model.learn(10**6, callback=[cb, StopAtBasis(12)])
-    assert 3 < model.policy.n_basis <= 12 and cb.n_merges >= 4
+    model.learn(10**6, callback=[cb, StopAtBasis(7)])  # from the 5 x 2 grid: 3 merges or more
+    assert 3 < model.policy.n_basis <= 7 and cb.n_merges >= 3
     model.save(tmp_path / "eq.zip")
     cb.save(tmp_path / "unification.npz")
     model.policy.save(str(tmp_path / "policy.pth"))

@@ -5,8 +5,12 @@
 # action gaps), alpha = 0.75 (faster learning within 400 trials), a scale-free similarity (the
 # K-L term at a temperature tied to the value gaps, counted per episode, summed at beta = 0.05
 # and merged above th = 0.2) and growth where states are poorly covered.
-# No hand-placed centres: the grid is the default (4 per finite axis), and on a space with
-# infinite bounds (--set env.id=CartPole-v1) the basis starts empty and grows.
+# No hand-placed centres: it starts from a coarse 5 x 2 grid (5 along the ball's image
+# position, so that a function sits at the centre, where "forward" is right; 2 along the
+# distance cue, which the criterion merges away), and the criterion finds the size (4-5
+# functions; screen: results/self_org/grid_screen/). On a space of another shape, drop the
+# grid: --set env.id=CartPole-v1 --set algo.policy_kwargs.grid=null starts with no basis
+# function on CartPole's infinite bounds and grows it.
 # The paper-faithful variant is ball_eq_paper.yaml. README: "Self-organization".
 # The default of `python -m eqsb3.train`.
 env:
@@ -21,7 +25,8 @@ algo:
     gamma: 0.99                 # discount (eq. 9)
     temperature: 0.01           # T of the Boltzmann rule (eq. 27), on the normalized values' scale
   policy_kwargs:
-    basis: gaussian             # eq. 5 (rectangular, eq. 4, is Q-learning); grid: 4 per finite axis
+    basis: gaussian             # eq. 5 (rectangular, eq. 4, is Q-learning)
+    grid: [5, 2]                # cells per axis: image position, distance cue (the paper: 4 x 4)
     normalize_output: true      # U = sum W B / sum B: no inflated values, a greedy policy that works
     initial_value: 1.0          # optimistic: the largest return a reward of 1 allows
 budget:
