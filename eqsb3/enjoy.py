@@ -25,10 +25,11 @@ from pathlib import Path
 
 import numpy as np
 from gymnasium.wrappers import RenderCollection
+from stable_baselines3.common.env_util import make_vec_env
 
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, vec_normalize_kwargs
 from eqsb3.eq import EQ
-from eqsb3.evaluation import evaluate, make_eval_env
+from eqsb3.evaluation import evaluate
 from eqsb3.schema import check_positive, cli_error, one_line
 from eqsb3.serialization import LOAD_ERRORS
 from eqsb3.train import load_statistics
@@ -118,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             text = text if text.startswith(str(model_path)) else f"{model_path}: {text}"
             raise ConfigError("--model", f"expected a readable model file, found {text}") from None
         wrapper = partial(RenderCollection, pop_frames=False, reset_clean=False) if args.video else None
-        env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
+        env = make_vec_env(config.env.id, 1, args.seed, wrapper_class=wrapper, env_kwargs=config.env.kwargs)
         if vec_normalize_kwargs(config) is not None:  # the run's statistics, frozen (as RL Zoo's enjoy)
             env = load_statistics(model_path, env, "--model")
             env.training = env.norm_reward = False

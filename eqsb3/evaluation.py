@@ -116,15 +116,6 @@ class FunctionPolicy:
         return np.array([self.fn(obs) for obs in observation]), None
 
 
-def make_eval_env(
-    env_id: str, env_kwargs: dict[str, Any] | None = None, n_envs: int = 1, seed: int = 0, **make_kwargs: Any
-) -> VecEnv:
-    """An evaluation env: ``n_envs`` Monitor-wrapped copies in a :class:`DummyVecEnv`."""
-    return make_vec_env(
-        env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv, **make_kwargs
-    )
-
-
 def time_limit_of(env: VecEnv) -> int | None:
     """The time limit (``spec.max_episode_steps``) of a vectorized env's first copy."""
     try:
@@ -171,7 +162,7 @@ def evaluate(
     seed: int | None = 0,
 ) -> EvaluationResult:
     """Evaluate anything with SB3's ``predict`` by the paper's protocol (the module docstring) in a
-    Monitor-wrapped env (:func:`make_eval_env`; a ``gym.Env`` goes into a :class:`DummyVecEnv`);
+    Monitor-wrapped env (SB3's ``make_vec_env``; a ``gym.Env`` goes into a :class:`DummyVecEnv`);
     ``seed`` reseeds the env (placements) and the draws, None continues their streams."""
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
@@ -225,7 +216,7 @@ def evaluate_conditions(
     """
     rows = []
     for name, kwargs in {"nominal": {}, **conditions}.items():
-        env = make_eval_env(env_id, {**env_kwargs, **kwargs}, n_envs=n_envs, seed=seed)
+        env = make_vec_env(env_id, n_envs, seed, env_kwargs={**env_kwargs, **kwargs})
         try:
             for result in (evaluate(model, env, n_episodes, rule, seed) for rule in rules):
                 rows.append(

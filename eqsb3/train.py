@@ -60,7 +60,7 @@ from eqsb3.config import (
     sidecar,
     vec_normalize_kwargs,
 )
-from eqsb3.evaluation import EvaluationResult, make_eval_env, time_limit_of
+from eqsb3.evaluation import EvaluationResult, time_limit_of
 from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
 from eqsb3.schema import EXIT_INTERRUPTED, cli_error, one_line
 from eqsb3.serialization import LOAD_ERRORS
@@ -265,7 +265,7 @@ def build_callbacks(
     callbacks.append(counter)
     ev = config.callbacks.evaluation
     if ev.enabled:
-        eval_env = make_eval_env(config.env.id, config.env.kwargs, n_envs=ev.n_envs, seed=ev.seed)
+        eval_env = make_vec_env(config.env.id, ev.n_envs, ev.seed, env_kwargs=config.env.kwargs)
         if (normalize := vec_normalize_kwargs(config)) is not None:  # synced before each evaluation
             eval_env = VecNormalize(eval_env, **normalize | {"training": False, "norm_reward": False})
         common = {"rules": ev.rules, "seed": ev.seed}

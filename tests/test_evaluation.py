@@ -23,7 +23,6 @@ from eqsb3.evaluation import (
     EvaluationResult,
     FunctionPolicy,
     evaluate,
-    make_eval_env,
     read_evaluations,
     seeded_rngs,
 )
@@ -76,7 +75,7 @@ def constant(action: int) -> FunctionPolicy:
 
 # ----------------------------------------------------------------------------- steps to the goal
 def test_success_counts_its_length_and_failure_the_time_limit() -> None:
-    env = make_eval_env("test/Reach-v0", n_envs=2, seed=0)
+    env = make_vec_env("test/Reach-v0", n_envs=2, seed=0)
     good = evaluate(constant(1), env, n_episodes=6, rule="greedy", seed=0)
     assert good.n_episodes == 6
     assert good.mean_steps_to_goal == 3.0 and good.success_rate == 1.0 and good.mean_reward == 1.0
@@ -86,7 +85,7 @@ def test_success_counts_its_length_and_failure_the_time_limit() -> None:
 
 
 def test_an_early_failure_counts_as_the_time_limit() -> None:
-    env = make_eval_env("test/ReachFail-v0", seed=0)
+    env = make_vec_env("test/ReachFail-v0", seed=0)
     result = evaluate(constant(0), env, n_episodes=3, seed=0)
     assert list(result.episode_lengths) == [2, 2, 2]
     assert list(result.steps_to_goal) == [LIMIT] * 3
@@ -94,7 +93,7 @@ def test_an_early_failure_counts_as_the_time_limit() -> None:
 
 
 def test_without_is_success_steps_are_lengths_and_success_is_nan() -> None:
-    env = make_eval_env("test/ReachNoInfo-v0", seed=0)
+    env = make_vec_env("test/ReachNoInfo-v0", seed=0)
     result = evaluate(constant(1), env, n_episodes=3, seed=0)
     assert result.successes is None
     assert math.isnan(result.success_rate)
@@ -113,7 +112,7 @@ def test_result_row_has_the_csv_fields() -> None:
 def test_scripted_ball_policy_through_the_protocol() -> None:
     from eqsb3_envs.scripted import ball_scripted_policy
 
-    env = make_eval_env("eqsb3/BallChase-v0", n_envs=4, seed=1)
+    env = make_vec_env("eqsb3/BallChase-v0", n_envs=4, seed=1)
     result = evaluate(FunctionPolicy(ball_scripted_policy), env, n_episodes=20, seed=1)
     assert result.success_rate > 0.9
     assert result.mean_steps_to_goal < 100
@@ -121,7 +120,7 @@ def test_scripted_ball_policy_through_the_protocol() -> None:
 
 def test_rule_must_be_known() -> None:
     with pytest.raises(ValueError, match="rule"):
-        evaluate(constant(1), make_eval_env("test/Reach-v0"), 1, rule="boltzmann")  # type: ignore[arg-type]
+        evaluate(constant(1), make_vec_env("test/Reach-v0"), 1, rule="boltzmann")  # type: ignore[arg-type]
 
 
 # ----------------------------------------------------------------------------- seeding
@@ -137,7 +136,7 @@ class CoinModel:
 
 
 def test_same_seed_same_placements_and_draws() -> None:
-    env = make_eval_env("test/Reach-v0", n_envs=2, seed=5)
+    env = make_vec_env("test/Reach-v0", n_envs=2, seed=5)
     first = evaluate(CoinModel(), env, n_episodes=8, rule="stochastic", seed=5)
     np.random.random(17)  # disturb the global stream in between
     second = evaluate(CoinModel(), env, n_episodes=8, rule="stochastic", seed=5)
@@ -158,7 +157,7 @@ def test_evaluation_leaves_every_generator_as_it_was() -> None:
     space_state = model.action_space.np_random.bit_generator.state
     np_state, py_state, torch_state = np.random.get_state(), random.getstate(), torch.get_rng_state()
     for rule in ("greedy", "stochastic"):
-        evaluate(model, make_eval_env("test/Reach-v0", seed=3), n_episodes=4, rule=rule, seed=3)
+        evaluate(model, make_vec_env("test/Reach-v0", seed=3), n_episodes=4, rule=rule, seed=3)
     assert model.policy.rng is rng and rng.bit_generator.state == rng_state
     assert model.action_space.np_random.bit_generator.state == space_state
     assert np.array_equal(np.random.get_state()[1], np_state[1])
@@ -188,7 +187,7 @@ def test_trial_evaluations_run_one_step_after_the_trial_ends(tmp_path: Path) -> 
     model = eq_model()
     csv_path = tmp_path / "evaluations.csv"
     evaluation = TrialEvalCallback(
-        make_eval_env("test/Reach-v0", seed=9), at_trials=[2, 4], n_eval_episodes=3, seed=9, csv_path=csv_path
+        make_vec_env("test/Reach-v0", seed=9), at_trials=[2, 4], n_eval_episodes=3, seed=9, csv_path=csv_path
     )
     counter = TrialCounter()
     model.learn(10_000, callback=CallbackList([counter, evaluation, StopTrainingOnMaxTrials(5)]))
@@ -211,7 +210,7 @@ def test_trial_evaluations_run_one_step_after_the_trial_ends(tmp_path: Path) -> 
 def test_every_steps_and_no_final(tmp_path: Path) -> None:
     model = eq_model()
     evaluation = TrialEvalCallback(
-        make_eval_env("test/Reach-v0"),
+        make_vec_env("test/Reach-v0"),
         at_trials=None,
         every_steps=7,
         n_eval_episodes=2,
@@ -238,7 +237,7 @@ def test_evaluating_does_not_change_training() -> None:
         model = EQ("RBFPolicy", env, policy_kwargs=dict(basis="gaussian", grid=[4, 4]), seed=0)
         callbacks = [StopTrainingOnMaxTrials(8)]
         if with_eval:
-            eval_env = make_eval_env("eqsb3/BallChase-v0", {"max_episode_steps": 30}, n_envs=2, seed=1)
+            eval_env = make_vec_env("eqsb3/BallChase-v0", 2, 1, env_kwargs={"max_episode_steps": 30})
             callbacks.insert(0, TrialEvalCallback(eval_env, at_trials=[2, 4, 6], n_eval_episodes=4))
         model.learn(10_000, callback=CallbackList(callbacks))
         return model.policy.w_np.copy()
@@ -258,7 +257,7 @@ def test_conditions_are_the_protocol_in_the_changed_envs() -> None:
     ]
     assert all(set(r) == set(ROBUSTNESS_FIELDS) for r in rows)
     for name, extra in (("nominal", {}), *conditions.items()):
-        env = make_eval_env("eqsb3/BallChase-v0", {"sensor_noise": 0.05, **extra}, seed=7)
+        env = make_vec_env("eqsb3/BallChase-v0", seed=7, env_kwargs={"sensor_noise": 0.05, **extra})
         expected = evaluate(policy, env, 30, "greedy", seed=7)  # the same protocol, by hand
         (row,) = [r for r in rows if r["condition"] == name and r["rule"] == "greedy"]
         assert row["mean_steps_to_goal"] == expected.mean_steps_to_goal
