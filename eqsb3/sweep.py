@@ -301,17 +301,22 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
     return SweepPlan(name=str(spec.name), spec=spec, cells=cells, source=source)
 
 
-def sweep_from_dict(
-    data: dict[str, Any],
-    name: str | None = None,
-    overrides: Sequence[str] = (),
-    source: Path | None = None,
-) -> SweepPlan:
+def sweep_from_dict(data: dict[str, Any], name: str | None = None, source: Path | None = None) -> SweepPlan:
     """Build and validate a sweep from plain data (what a sweep YAML file holds)."""
-    existing = data.get("overrides")
-    if overrides and (existing is None or isinstance(existing, list)):
-        data = {**data, "overrides": [*(existing or []), *overrides]}
     return plan_sweep(parse_sweep(data, name=name), source=source)
+
+
+def read_tool_config(
+    path_or_name: str, overrides: Sequence[str] = (), **replaced: Any
+) -> tuple[Path, dict[str, Any]]:
+    """A sweep or tune config's file (a path or a shipped name) and data, with ``--set`` overrides
+    after its ``overrides`` (a value that is no list is left to the schema to report) and the
+    ``replaced`` keys that are not None (``--seed``, ``--name``, ...)."""
+    path = find_config(path_or_name).resolve()
+    data = schema.read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
+    if overrides and isinstance(existing := data.get("overrides") or [], list):
+        data["overrides"] = [*existing, *overrides]
+    return path, data
 
 
 def load_sweep(
@@ -326,10 +331,10 @@ def load_sweep(
     :param seeds: replaces ``seeds`` (``--seed``)
     :param name: replaces ``name``
     """
-    path = find_config(path_or_name).resolve()
-    replaced = {"seeds": None if seeds is None else list(seeds), "name": name}
-    data = schema.read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
-    return sweep_from_dict(data, path.stem, overrides, source=path)
+    path, data = read_tool_config(
+        path_or_name, overrides, seeds=None if seeds is None else list(seeds), name=name
+    )
+    return sweep_from_dict(data, path.stem, source=path)
 
 
 # ----------------------------------------------------------------------------- one cell

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from eqsb3 import schema
-from eqsb3.config import Config, check_config, dump_config, find_config, from_dict
+from eqsb3.config import Config, check_config, dump_config, from_dict
 from eqsb3.evaluation import read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import report_after
@@ -35,6 +35,7 @@ from eqsb3.sweep import (
     add_backend_options,
     check_backend,
     import_extra,
+    read_tool_config,
     resolve_config,
     run_jobs,
 )
@@ -261,13 +262,8 @@ def load_tune(
     :param name: replaces ``name``
     :raises ConfigError: on any problem
     """
-    path = find_config(path_or_name).resolve()
-    data = schema.read_yaml(path)
-    if overrides:
-        existing = data.get("overrides")
-        data["overrides"] = [*(existing if isinstance(existing, list) else []), *overrides]
     replaced = {"seeds": None if seeds is None else list(seeds), "n_trials": n_trials, "name": name}
-    data.update({k: v for k, v in replaced.items() if v is not None})
+    path, data = read_tool_config(path_or_name, overrides, **replaced)
     return parse_tune(data, name=path.stem, source=path)
 
 

@@ -207,6 +207,18 @@ def test_the_objectives_rule_is_a_key_greedy_by_default() -> None:
     assert shipped.config_path.stem == "ball_eq" and shipped.spec.objective.rule == "greedy"
 
 
+def test_set_goes_after_the_files_overrides_and_a_bad_one_is_still_reported(tmp_path: Path) -> None:
+    from eqsb3.config import ConfigError
+
+    path = tmp_path / "t.yaml"
+    path.write_text(yaml.safe_dump(TUNE))
+    plan = load_tune(str(path), overrides=["budget.n_episodes=6"], seeds=[3])
+    assert plan.overrides[-1] == "budget.n_episodes=6" and plan.spec.seeds == [3]
+    path.write_text(yaml.safe_dump({**TUNE, "overrides": "budget.n_episodes=6"}))
+    with pytest.raises(ConfigError, match=r"^overrides: expected a list"):
+        load_tune(str(path), overrides=["budget.n_episodes=6"])
+
+
 def test_shipped_tune_config_is_valid() -> None:
     plan = load_tune("tune_eq_ball", n_trials=3)
     assert plan.spec.n_trials == 3 and plan.spec.objective.after_trials == 50
