@@ -81,6 +81,7 @@ class RunResult:
     evaluated_after: int | None  #: trials trained at that evaluation
     n_basis: int | None  #: EQ's number of basis functions at the end (None for other algorithms)
     wall_time: float  #: seconds spent in this run
+    callbacks: dict[str, Any] = dataclasses.field(default_factory=dict)  #: the named ones, at the end
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -407,7 +408,7 @@ def _finish(
     results = dict(evaluation.last_results) if evaluation is not None else {}
     after, trials = history[-1]["trials"] if history else None, named["counter"].n_trials
     n_basis = int(n_basis) if n_basis is not None else None
-    result = RunResult(run_dir, status, int(model.num_timesteps), trials, results, after, n_basis, 0.0)
+    result = RunResult(run_dir, status, int(model.num_timesteps), trials, results, after, n_basis, 0.0, named)
     _save_atomic(model.save, run_dir / "model.zip")
     if "unification" in named:
         _save_atomic(named["unification"].save, run_dir / "unification.npz")

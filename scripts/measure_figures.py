@@ -47,25 +47,19 @@ def main(argv: list[str] | None = None) -> int:
     if args.every_merge:
         UnificationCallback.figure_time_share = float("inf")
     open_after_draw: list[int] = []
-    callbacks: list[UnificationCallback] = []
-    draw, on_end = eqsb3.basis_figure.plot_basis_allocation, UnificationCallback._on_training_end
+    draw = eqsb3.basis_figure.plot_basis_allocation
 
     def counting_draw(*a: Any, **k: Any) -> Any:
         fig = draw(*a, **k)
         open_after_draw.append(len(plt.get_fignums()))
         return fig
 
-    def keep(self: UnificationCallback) -> None:
-        on_end(self)
-        callbacks.append(self)
-
     eqsb3.basis_figure.plot_basis_allocation = counting_draw  # type: ignore[assignment]
-    UnificationCallback._on_training_end = keep  # type: ignore[method-assign]
     with tempfile.TemporaryDirectory() as log_dir:
         started = time.perf_counter()
         result = run(config, seed=0, log_dir=log_dir)
         wall = time.perf_counter() - started
-    (uni,) = callbacks
+    uni = result.callbacks["unification"]
     every = " --every-merge" if args.every_merge else ""
     lines = [
         f"# Allocation figures on MountainCar-v0 ({args.steps} steps, {args.grid}x{args.grid} grid"
