@@ -25,9 +25,8 @@ from typing import Any, Literal
 
 from eqsb3 import schema
 from eqsb3.config import Config, check_config, dump_config, from_dict
-from eqsb3.evaluation import read_evaluations
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import report_after
+from eqsb3.report import RunInfo, pick, report_after
 from eqsb3.schema import ConfigError, cli_error
 from eqsb3.sweep import (
     Job,
@@ -144,11 +143,10 @@ def objective_of(run_dir: str | Path, after_trials: int, rule: str) -> float:
     :raises ValueError: when the run has no such evaluation
     """
     path = Path(run_dir) / "evaluations.csv"
-    rows = read_evaluations(path) if path.is_file() else []
-    values = [r["mean_steps_to_goal"] for r in rows if r["trials"] == after_trials and r["rule"] == rule]
-    if not values:
+    row = pick(RunInfo("", path.parent, {}).evaluations(), trials=after_trials, rule=rule)
+    if row is None:
         raise ValueError(f"no {rule} evaluation after {after_trials} trials in {path}")
-    return float(values[-1])
+    return float(row["mean_steps_to_goal"])
 
 
 def run_trial(plan: TunePlan, params: dict[str, Any], name: str, log_dir: str) -> dict[str, Any]:
