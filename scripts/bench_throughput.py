@@ -74,8 +74,8 @@ def main(argv: list[str] | None = None) -> int:
 
     chunk = (EQ.rollout_steps, "step")  # the same collect_rollouts chunks as EQ
 
-    def dqn(starts: int, freq: Any) -> Callable[[], tuple[Any, Any]]:
-        return lambda: (DQN("MlpPolicy", vec(), learning_starts=starts, train_freq=freq, seed=0), None)
+    def dqn(starts: int, freq: Any, n: int = 1) -> Callable[[], tuple[Any, Any]]:
+        return lambda: (DQN("MlpPolicy", vec(n), learning_starts=starts, train_freq=freq, seed=0), None)
 
     builds: dict[str, tuple[Callable[[], tuple[Any, Any]], int]] = {
         "random": (dqn(10**9, chunk), args.steps),
@@ -84,10 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         "eq_no_merge": (eq(1, lambda: UnificationCallback(threshold=float("inf"))), args.steps),
         "dqn": (dqn(0, 1), args.dqn_steps),
         "eq_x8": (eq(8), args.steps),
-        "random_x8": (
-            lambda: (DQN("MlpPolicy", vec(8), learning_starts=10**9, train_freq=chunk, seed=0), None),
-            args.steps,
-        ),
+        "random_x8": (dqn(10**9, chunk, 8), args.steps),
     }
     results: dict[str, list[tuple[float, float]]] = {name: [] for name in builds}
     for _ in range(args.repeats):
