@@ -52,20 +52,16 @@ def check_video_support(path: str) -> None:
 
 def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> None:
     """Write frames as a GIF (imageio's pillow plugin) or an MP4 (imageio-ffmpeg)."""
-    import imageio.v2 as imageio
+    import imageio.v3 as iio
 
-    path = Path(path)
+    path, video = Path(path), np.stack(frames)
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".gif":
-        import imageio.v3 as iio
-
-        iio.imwrite(path, np.stack(frames), extension=".gif", duration=int(1000 / fps), loop=0)
+        iio.imwrite(path, video, extension=".gif", duration=int(1000 / fps), loop=0)
         return
-    with imageio.get_writer(path, fps=fps, macro_block_size=1) as writer:
-        for frame in frames:
-            # H.264 with yuv420p needs even sides: repeat the last row / column if odd
-            h, w = frame.shape[:2]
-            writer.append_data(np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge"))
+    h, w = video.shape[1:3]  # H.264 with yuv420p needs even sides: repeat the last row / column if odd
+    video = np.pad(video, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+    iio.imwrite(path, video, extension=".mp4", fps=fps, macro_block_size=1)
 
 
 def load_run(run_dir: str | Path) -> Config:
