@@ -153,12 +153,6 @@ def check_grid(grid: dict[str, Any], where: str) -> None:
             raise ConfigError(f"{where}.{key}", f"expected distinct values, found {values!r}")
 
 
-def check_label(key: str, label: str | None) -> None:
-    """Check a group label: ``None`` or a name without ``/`` (else :class:`ConfigError`)."""
-    if label is not None and (not label or "/" in label):
-        raise ConfigError(key, f"expected a name without '/', found {label!r}")
-
-
 def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     """Check the structure of a sweep config (the cells: :func:`plan_sweep`); :class:`ConfigError` if bad."""
     if not isinstance(data, dict):
@@ -183,7 +177,8 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     for i, entry in enumerate(spec.configs):
         if not entry.config:
             raise ConfigError(f"configs[{i}].config", "expected a config name or path, found none")
-        check_label(f"configs[{i}].label", entry.label)
+        if entry.label is not None:  # a group folder's name, or its first part
+            schema.check_folder_name(f"configs[{i}].label", entry.label)
         mapping_overrides(entry.set, f"configs[{i}].set")
         check_grid(entry.grid, f"configs[{i}].grid")
     schema.check_seeds("seeds", spec.seeds)
@@ -192,7 +187,8 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     for i, env in enumerate(spec.envs or []):
         if env.id is None and not env.kwargs:
             raise ConfigError(f"envs[{i}]", "expected an id and/or kwargs, found neither")
-        check_label(f"envs[{i}].label", env.label)
+        if env.label is not None:
+            schema.check_folder_name(f"envs[{i}].label", env.label)
         mapping_overrides({f"env.kwargs.{k}": v for k, v in env.kwargs.items()}, f"envs[{i}]")
     mapping_overrides(spec.set, "set")
     check_grid(spec.grid, "grid")

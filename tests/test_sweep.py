@@ -287,6 +287,12 @@ def write_sweep(tmp_path: Path, data: dict[str, Any]) -> str:
             "needs EQ",
         ),
         ({"configs": ["ball_eq"], "seeds": [0, 0]}, "seeds", "distinct"),
+        ({"configs": [{"config": "ball_eq", "label": ".."}]}, "configs[0].label", "a folder name"),
+        (
+            {"configs": ["ball_eq"], "envs": [{"kwargs": {"speed": 1}, "label": "a/b"}]},
+            "envs[0].label",
+            "'/'",
+        ),
         ({"configs": ["ball_eq"], "envs": ["eqsb3/NoSuchEnv-v0"]}, "env.id", "registered Gymnasium"),
         ({"env": {"id": "eqsb3/BallChase-v0"}}, "env", "looks like a training config"),
         ({"configs": ["ball_eq"], "report": {"threshold": {}}}, "report.threshold", "thresholds"),
