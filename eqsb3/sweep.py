@@ -643,14 +643,11 @@ def sweep_lock(sweep_dir: Path) -> Iterator[None]:
     process dies): two sweeps never run into one folder (:class:`ConfigError` on ``--log-dir``)."""
     lock = filelock.FileLock(sweep_dir / ".sweep.lock", timeout=0)
     try:
-        lock.acquire()
-    except filelock.Timeout:
+        with lock:  # released on leaving the block, whatever ends it
+            yield
+    except filelock.Timeout:  # raised on entering: another sweep holds it
         message = f"expected no other sweep running in {sweep_dir}, found one (it holds {lock.lock_file})"
         raise ConfigError("--log-dir", message) from None
-    try:
-        yield
-    finally:
-        lock.release()
 
 
 def run_sweep(
