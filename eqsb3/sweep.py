@@ -55,8 +55,7 @@ from eqsb3.schema import ConfigError, cli_error
 PROG = "eqsb3.sweep"
 EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
 RAY_INSTALL_HINT = 'pip install "eqsb3[ray]"'
-RULE_METRICS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "success_rate"))
-METRIC_FIELDS = ("timesteps", "trials", "evaluated_after", *RULE_METRICS, "n_basis", "wall_time_s")
+METRIC_FIELDS = tuple(final_metrics({}))  # a summary row's metrics, from a run's status.json
 CELL_FIELDS = ("cell", "group", "label", "config", "overrides", "seed", "algo", "env", "status", "skipped")
 SUMMARY_FIELDS: tuple[str, ...] = (*CELL_FIELDS, "run_dir", *METRIC_FIELDS, "host", "error")
 # Keys a training config has and a sweep config has not: a training config passed as a sweep.
