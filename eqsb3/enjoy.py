@@ -30,7 +30,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, vec_normalize_kwargs
 from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate
-from eqsb3.schema import check_positive, cli_error, one_line
+from eqsb3.schema import PositiveInt, cli_error, convert, one_line
 from eqsb3.serialization import LOAD_ERRORS
 from eqsb3.train import load_statistics
 
@@ -97,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.enjoy`` (exit status 2 on a usage error or an unreadable model)."""
     args = build_parser().parse_args(argv)
     try:
-        check_positive("--episodes", args.episodes, allow_none=False)
+        convert(args.episodes, PositiveInt, "--episodes")
         if args.video is not None:
             check_video_support(args.video)
         config = load_run(args.run)

@@ -162,14 +162,6 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
     return cls(**kwargs)
 
 
-def check_positive(key: str, value: int | None, allow_none: bool = True) -> None:
-    """:raises ConfigError: unless ``value`` is a positive integer (or null where ``allow_none``)"""
-    if value is None and allow_none:
-        return
-    if value is None or value < 1:
-        raise ConfigError(key, f"expected a positive integer, found {describe_value(value)}")
-
-
 def check_folder_name(key: str, name: str | None) -> None:
     """:raises ConfigError: unless ``name`` can be a folder: non-empty, no ``/``, not ``.`` or ``..``"""
     if not name or "/" in name or name in {".", ".."}:

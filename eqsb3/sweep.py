@@ -496,7 +496,8 @@ def check_backend(
     if backend not in choices:
         found = f"{schema.suggest(backend, choices)}, found {backend!r}"
         raise ConfigError("--backend", f"expected {' or '.join(choices)}{found}")
-    schema.check_positive("--max-concurrent", max_concurrent)
+    if max_concurrent is not None:
+        schema.convert(max_concurrent, schema.PositiveInt, "--max-concurrent")
     if address is not None and backend != "ray":
         raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
     if backend == "ray":

@@ -417,7 +417,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--n-trials", type=int, metavar="N", help="number of trials (replaces n_trials)")
     args = parser.parse_args(argv)
     try:
-        schema.check_positive("--n-trials", args.n_trials)
+        if args.n_trials is not None:
+            schema.convert(args.n_trials, schema.PositiveInt, "--n-trials")
         check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)
