@@ -197,14 +197,10 @@ class Config:
 UNKNOWN_KEY_HINTS[AlgoConfig] = " (arguments of the algorithm go under algo.kwargs.{key})"
 
 
-def to_dict(config: Config) -> dict[str, Any]:
-    """The config as plain data (what :func:`dump_config` writes and :func:`from_dict` reads)."""
-    return dataclasses.asdict(config)
-
-
 def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
-    """Build a config from plain data and check its structure and ranges
-    (raises :class:`ConfigError` on an unknown key, a wrong type or a value out of range)."""
+    """Build a config from plain data (as ``dataclasses.asdict`` of one, which :func:`dump_config` writes)
+    and check its structure and ranges (raises :class:`ConfigError` on an unknown key, a wrong type or a
+    value out of range)."""
     config = build(Config, data, "")
     if config.name is None:
         config.name = name or DEFAULT_CONFIG
@@ -278,7 +274,7 @@ def load_config(
 
 def dump_config(config: Config, header: str = "") -> str:
     """The config as YAML text that :func:`load_config` reads back to an equal config."""
-    return dump_yaml(to_dict(config), header)
+    return dump_yaml(dataclasses.asdict(config), header)
 
 
 # ----------------------------------------------------------------------------- resume paths

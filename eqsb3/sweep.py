@@ -45,7 +45,7 @@ import filelock
 import yaml
 
 from eqsb3 import schema
-from eqsb3.config import check_config, find_config, from_dict, to_dict
+from eqsb3.config import check_config, find_config, from_dict
 from eqsb3.evaluation import RULES
 from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_atomic
 from eqsb3.paper_report import report_paper
@@ -287,7 +287,7 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
                 check_config(config)
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [cell {key}]") from None
-            cells.append(Cell(key, name, label, entry.config, varied, seed, to_dict(config)))
+            cells.append(Cell(key, name, label, entry.config, varied, seed, dataclasses.asdict(config)))
     envs = sorted({c.config["env"]["id"] for c in cells})
     for env in spec.report.thresholds:
         if env not in envs:
@@ -606,7 +606,7 @@ def find_completed(sweep_dir: Path, cell: Cell) -> Path | None:
         if not status or status.get("status") != "completed" or status.get("seed") != cell.seed:
             continue
         try:
-            if to_dict(from_dict(schema.read_yaml(run_dir / "config.yaml"))) == cell.config:
+            if dataclasses.asdict(from_dict(schema.read_yaml(run_dir / "config.yaml"))) == cell.config:
                 return run_dir
         except ConfigError:
             continue
