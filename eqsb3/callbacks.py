@@ -12,7 +12,6 @@ import bisect
 import sys
 import time
 from collections.abc import Sequence
-from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +34,7 @@ from eqsb3.evaluation import (
     evaluate,
     evaluate_conditions,
 )
-from eqsb3.io import deferred_sigint, handling_sigint, write_csv, write_json_atomic
+from eqsb3.io import deferred_sigint, write_csv, write_json_atomic
 
 
 class TrialCounterMixin:
@@ -122,8 +121,9 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
 
 
 class StopTrainingOnInterrupt(BaseCallback):
-    """Within :meth:`catching_sigint` (main thread only), a first Ctrl-C sets ``interrupted`` and
-    stops training at the end of the step (EQ learns it), a second raises ``KeyboardInterrupt``."""
+    """With :meth:`on_sigint` the SIGINT handler (``with eqsb3.io.handling_sigint(cb.on_sigint)``), a first
+    Ctrl-C sets ``interrupted`` and stops training at the end of the step (EQ learns it), a second raises
+    ``KeyboardInterrupt``."""
 
     def __init__(self, prog: str = "") -> None:
         super().__init__()
@@ -133,11 +133,7 @@ class StopTrainingOnInterrupt(BaseCallback):
     def _on_step(self) -> bool:
         return not self.interrupted
 
-    def catching_sigint(self) -> AbstractContextManager[None]:
-        """Install the handler for the block (a no-op outside the main thread)."""
-        return handling_sigint(self._handle_sigint)
-
-    def _handle_sigint(self, signum: int, frame: Any) -> None:
+    def on_sigint(self, signum: int, frame: Any) -> None:
         if self.interrupted:
             raise KeyboardInterrupt
         self.interrupted = True

@@ -351,7 +351,7 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         what = f"{run_config.name} seed {seed}: training {run_config.algo.name} on {run_config.env.id}"
         print(f"{PROG}: {what} -> {run_dir}", flush=True)
         interrupt = StopTrainingOnInterrupt(PROG)
-        with interrupt.catching_sigint():
+        with handling_sigint(interrupt.on_sigint):  # a no-op outside the main thread
             model.learn(
                 total_timesteps=steps,
                 callback=CallbackList([*callbacks, interrupt]),
