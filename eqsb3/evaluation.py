@@ -15,7 +15,6 @@ variants of it. The callbacks running this during training are in :mod:`eqsb3.ca
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import random
@@ -32,6 +31,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+
+from eqsb3.io import read_csv
 
 Rule = Literal["greedy", "stochastic"]
 RULES: tuple[str, ...] = ("greedy", "stochastic")
@@ -187,9 +188,8 @@ def evaluate(
 
 
 def read_evaluations(path: str | Path) -> list[dict[str, Any]]:
-    """Read an ``evaluations.csv`` back, with numbers parsed."""
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows: list[dict[str, Any]] = list(csv.DictReader(fh))
+    """Read an ``evaluations.csv`` back, with numbers parsed (``[]`` when it is missing)."""
+    rows: list[dict[str, Any]] = list(read_csv(Path(path)))
     for row in rows:
         row["trials"] = int(row["trials"]) if row["trials"] else None
         row.update({key: int(row[key]) for key in ("timesteps", "n_episodes")})

@@ -1,4 +1,4 @@
-"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer, Ctrl-C handling.
+"""File I/O shared by the trainer and the many-runs tools: atomic writes, one CSV writer and reader, Ctrl-C.
 
 Every writer goes through a temporary file renamed over the destination: a reader (TensorBoard,
 a sweep's resume, a report) sees the old file or the new one, never half of one.
@@ -63,6 +63,14 @@ def write_csv(
     new = not path.exists() or path.stat().st_size == 0
     with open(path, "a", encoding="utf-8") as fh:
         fh.write(text if new else text.split("\n", 1)[1])
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    """A CSV file's rows (``[]`` when it is missing)."""
+    if not path.is_file():
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
 
 
 @contextmanager

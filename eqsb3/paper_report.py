@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from eqsb3.evaluation import RULES, FunctionPolicy, evaluate_conditions
-from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
+from eqsb3.io import read_csv, write_csv, write_json_atomic, write_text_atomic
 from eqsb3.policies import DEFAULT_CELLS_PER_AXIS
 from eqsb3.report import (
     RULE_TITLES,
@@ -38,7 +38,6 @@ from eqsb3.report import (
     pick,
     plot_panels,
     pyplot,
-    read_csv,
     rows_series,
     save,
     stats_of,

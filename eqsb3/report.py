@@ -16,7 +16,6 @@ then the Cornish-Fisher expansion (within 1e-4), not SciPy (40 MB).
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import platform
@@ -33,7 +32,7 @@ import numpy as np
 
 from eqsb3 import schema
 from eqsb3.evaluation import RULES, read_evaluations
-from eqsb3.io import write_csv, write_text_atomic
+from eqsb3.io import read_csv, write_csv, write_text_atomic
 
 PROG = "eqsb3.report"
 # Student's t quantile t_{0.975, df} for df = 1..30.
@@ -63,7 +62,7 @@ class RunInfo:
     def evaluations(self) -> list[dict[str, Any]]:
         """Its ``evaluations.csv`` rows, the last one per (trials, rule), in order (``[]`` without it)."""
         path = self.run_dir / "evaluations.csv"
-        last = {(r["trials"], r["rule"]): r for r in (read_evaluations(path) if path.is_file() else [])}
+        last = {(r["trials"], r["rule"]): r for r in read_evaluations(path)}
         return [last[k] for k in sorted(k for k in last if k[0] is not None)]
 
 
@@ -111,14 +110,6 @@ def read_json(path: Path) -> dict[str, Any] | None:
         return json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-
-
-def read_csv(path: Path) -> list[dict[str, str]]:
-    """A CSV file's rows (``[]`` when it is missing)."""
-    if not path.is_file():
-        return []
-    with open(path, newline="", encoding="utf-8") as fh:
-        return list(csv.DictReader(fh))
 
 
 def find_runs(folder: str | Path) -> tuple[list[RunInfo], list[dict[str, Any]]]:
@@ -439,7 +430,7 @@ def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]],
     (the steps this run trained, ``status.json``'s ``timesteps`` less ``timesteps_at_start``, over
     its wall-clock less ``time/eval_time_s``), the wall-clock."""
     path, s = run.run_dir / "evaluations.csv", run.status
-    rows = [r for r in (read_evaluations(path) if path.is_file() else []) if r["rule"] == "greedy"]
+    rows = [r for r in read_evaluations(path) if r["rule"] == "greedy"]
     greedy = sorted(rows, key=lambda r: r["timesteps"])
     progress = read_csv(run.run_dir / "progress.csv")
     evaluating = [float(r["time/eval_time_s"]) for r in progress if r.get("time/eval_time_s")]
