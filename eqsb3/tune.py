@@ -198,9 +198,7 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
 
     :raises ConfigError: on the first problem (one line naming the key)
     """
-    if not isinstance(data, dict):
-        raise ConfigError("config", f"expected a mapping, found {schema.describe_value(data)}")
-    spec = schema.build(TuneConfig, data)
+    spec = schema.build(TuneConfig, data)  # ("config: expected a mapping" for anything else)
     spec.name = spec.name if spec.name is not None else name or "tune"
     schema.check_folder_name("name", spec.name)
     schema.check_seeds("seeds", spec.seeds)
