@@ -25,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 from gymnasium.wrappers import RenderCollection
+from stable_baselines3.common.env_util import make_vec_env
 
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, vec_normalize_kwargs
 from eqsb3.eq import EQ
-from eqsb3.evaluation import evaluate, make_eval_env
-from eqsb3.schema import check_positive, cli_error, one_line
+from eqsb3.evaluation import evaluate
+from eqsb3.schema import PositiveInt, cli_error, convert, one_line
 from eqsb3.serialization import LOAD_ERRORS
 from eqsb3.train import load_statistics
 
@@ -51,20 +52,16 @@ def check_video_support(path: str) -> None:
 
 def write_video(path: str | Path, frames: Sequence[np.ndarray], fps: int) -> None:
     """Write frames as a GIF (imageio's pillow plugin) or an MP4 (imageio-ffmpeg)."""
-    import imageio.v2 as imageio
+    import imageio.v3 as iio
 
-    path = Path(path)
+    path, video = Path(path), np.stack(frames)
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".gif":
-        import imageio.v3 as iio
-
-        iio.imwrite(path, np.stack(frames), extension=".gif", duration=int(1000 / fps), loop=0)
+        iio.imwrite(path, video, extension=".gif", duration=int(1000 / fps), loop=0)
         return
-    with imageio.get_writer(path, fps=fps, macro_block_size=1) as writer:
-        for frame in frames:
-            # H.264 with yuv420p needs even sides: repeat the last row / column if odd
-            h, w = frame.shape[:2]
-            writer.append_data(np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge"))
+    h, w = video.shape[1:3]  # H.264 with yuv420p needs even sides: repeat the last row / column if odd
+    video = np.pad(video, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+    iio.imwrite(path, video, extension=".mp4", fps=fps, macro_block_size=1)
 
 
 def load_run(run_dir: str | Path) -> Config:
@@ -100,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.enjoy`` (exit status 2 on a usage error or an unreadable model)."""
     args = build_parser().parse_args(argv)
     try:
-        check_positive("--episodes", args.episodes, allow_none=False)
+        convert(args.episodes, PositiveInt, "--episodes")
         if args.video is not None:
             check_video_support(args.video)
         config = load_run(args.run)
@@ -118,7 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             text = text if text.startswith(str(model_path)) else f"{model_path}: {text}"
             raise ConfigError("--model", f"expected a readable model file, found {text}") from None
         wrapper = partial(RenderCollection, pop_frames=False, reset_clean=False) if args.video else None
-        env = make_eval_env(config.env.id, config.env.kwargs, n_envs=1, seed=args.seed, wrapper_class=wrapper)
+        env = make_vec_env(config.env.id, 1, args.seed, wrapper_class=wrapper, env_kwargs=config.env.kwargs)
         if vec_normalize_kwargs(config) is not None:  # the run's statistics, frozen (as RL Zoo's enjoy)
             env = load_statistics(model_path, env, "--model")
             env.training = env.norm_reward = False

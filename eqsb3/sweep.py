@@ -45,7 +45,7 @@ import filelock
 import yaml
 
 from eqsb3 import schema
-from eqsb3.config import check_config, find_config, from_dict, to_dict
+from eqsb3.config import check_config, find_config, from_dict
 from eqsb3.evaluation import RULES
 from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_atomic
 from eqsb3.paper_report import report_paper
@@ -55,8 +55,7 @@ from eqsb3.schema import ConfigError, cli_error
 PROG = "eqsb3.sweep"
 EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
 RAY_INSTALL_HINT = 'pip install "eqsb3[ray]"'
-RULE_METRICS = tuple(f"{r}_{m}" for r in RULES for m in ("mean_steps_to_goal", "success_rate"))
-METRIC_FIELDS = ("timesteps", "trials", "evaluated_after", *RULE_METRICS, "n_basis", "wall_time_s")
+METRIC_FIELDS = tuple(final_metrics({}))  # a summary row's metrics, from a run's status.json
 CELL_FIELDS = ("cell", "group", "label", "config", "overrides", "seed", "algo", "env", "status", "skipped")
 SUMMARY_FIELDS: tuple[str, ...] = (*CELL_FIELDS, "run_dir", *METRIC_FIELDS, "host", "error")
 # Keys a training config has and a sweep config has not: a training config passed as a sweep.
@@ -153,12 +152,6 @@ def check_grid(grid: dict[str, Any], where: str) -> None:
             raise ConfigError(f"{where}.{key}", f"expected distinct values, found {values!r}")
 
 
-def check_label(key: str, label: str | None) -> None:
-    """Check a group label: ``None`` or a name without ``/`` (else :class:`ConfigError`)."""
-    if label is not None and (not label or "/" in label):
-        raise ConfigError(key, f"expected a name without '/', found {label!r}")
-
-
 def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     """Check the structure of a sweep config (the cells: :func:`plan_sweep`); :class:`ConfigError` if bad."""
     if not isinstance(data, dict):
@@ -183,7 +176,8 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     for i, entry in enumerate(spec.configs):
         if not entry.config:
             raise ConfigError(f"configs[{i}].config", "expected a config name or path, found none")
-        check_label(f"configs[{i}].label", entry.label)
+        if entry.label is not None:  # a group folder's name, or its first part
+            schema.check_folder_name(f"configs[{i}].label", entry.label)
         mapping_overrides(entry.set, f"configs[{i}].set")
         check_grid(entry.grid, f"configs[{i}].grid")
     schema.check_seeds("seeds", spec.seeds)
@@ -192,7 +186,8 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
     for i, env in enumerate(spec.envs or []):
         if env.id is None and not env.kwargs:
             raise ConfigError(f"envs[{i}]", "expected an id and/or kwargs, found neither")
-        check_label(f"envs[{i}].label", env.label)
+        if env.label is not None:
+            schema.check_folder_name(f"envs[{i}].label", env.label)
         mapping_overrides({f"env.kwargs.{k}": v for k, v in env.kwargs.items()}, f"envs[{i}]")
     mapping_overrides(spec.set, "set")
     check_grid(spec.grid, "grid")
@@ -292,7 +287,7 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
                 check_config(config)
             except ConfigError as exc:
                 raise ConfigError(exc.key, f"{exc.message} [cell {key}]") from None
-            cells.append(Cell(key, name, label, entry.config, varied, seed, to_dict(config)))
+            cells.append(Cell(key, name, label, entry.config, varied, seed, dataclasses.asdict(config)))
     envs = sorted({c.config["env"]["id"] for c in cells})
     for env in spec.report.thresholds:
         if env not in envs:
@@ -301,17 +296,22 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
     return SweepPlan(name=str(spec.name), spec=spec, cells=cells, source=source)
 
 
-def sweep_from_dict(
-    data: dict[str, Any],
-    name: str | None = None,
-    overrides: Sequence[str] = (),
-    source: Path | None = None,
-) -> SweepPlan:
+def sweep_from_dict(data: dict[str, Any], name: str | None = None, source: Path | None = None) -> SweepPlan:
     """Build and validate a sweep from plain data (what a sweep YAML file holds)."""
-    existing = data.get("overrides")
-    if overrides and (existing is None or isinstance(existing, list)):
-        data = {**data, "overrides": [*(existing or []), *overrides]}
     return plan_sweep(parse_sweep(data, name=name), source=source)
+
+
+def read_tool_config(
+    path_or_name: str, overrides: Sequence[str] = (), **replaced: Any
+) -> tuple[Path, dict[str, Any]]:
+    """A sweep or tune config's file (a path or a shipped name) and data, with ``--set`` overrides
+    after its ``overrides`` (a value that is no list is left to the schema to report) and the
+    ``replaced`` keys that are not None (``--seed``, ``--name``, ...)."""
+    path = find_config(path_or_name).resolve()
+    data = schema.read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
+    if overrides and isinstance(existing := data.get("overrides") or [], list):
+        data["overrides"] = [*existing, *overrides]
+    return path, data
 
 
 def load_sweep(
@@ -326,10 +326,10 @@ def load_sweep(
     :param seeds: replaces ``seeds`` (``--seed``)
     :param name: replaces ``name``
     """
-    path = find_config(path_or_name).resolve()
-    replaced = {"seeds": None if seeds is None else list(seeds), "name": name}
-    data = schema.read_yaml(path) | {k: v for k, v in replaced.items() if v is not None}
-    return sweep_from_dict(data, path.stem, overrides, source=path)
+    path, data = read_tool_config(
+        path_or_name, overrides, seeds=None if seeds is None else list(seeds), name=name
+    )
+    return sweep_from_dict(data, path.stem, source=path)
 
 
 # ----------------------------------------------------------------------------- one cell
@@ -496,7 +496,8 @@ def check_backend(
     if backend not in choices:
         found = f"{schema.suggest(backend, choices)}, found {backend!r}"
         raise ConfigError("--backend", f"expected {' or '.join(choices)}{found}")
-    schema.check_positive("--max-concurrent", max_concurrent)
+    if max_concurrent is not None:
+        schema.convert(max_concurrent, schema.PositiveInt, "--max-concurrent")
     if address is not None and backend != "ray":
         raise ConfigError("--address", f"expected --backend ray with it, found --backend {backend}")
     if backend == "ray":
@@ -605,7 +606,7 @@ def find_completed(sweep_dir: Path, cell: Cell) -> Path | None:
         if not status or status.get("status") != "completed" or status.get("seed") != cell.seed:
             continue
         try:
-            if to_dict(from_dict(schema.read_yaml(run_dir / "config.yaml"))) == cell.config:
+            if dataclasses.asdict(from_dict(schema.read_yaml(run_dir / "config.yaml"))) == cell.config:
                 return run_dir
         except ConfigError:
             continue
@@ -642,14 +643,11 @@ def sweep_lock(sweep_dir: Path) -> Iterator[None]:
     process dies): two sweeps never run into one folder (:class:`ConfigError` on ``--log-dir``)."""
     lock = filelock.FileLock(sweep_dir / ".sweep.lock", timeout=0)
     try:
-        lock.acquire()
-    except filelock.Timeout:
+        with lock:  # released on leaving the block, whatever ends it
+            yield
+    except filelock.Timeout:  # raised on entering: another sweep holds it
         message = f"expected no other sweep running in {sweep_dir}, found one (it holds {lock.lock_file})"
         raise ConfigError("--log-dir", message) from None
-    try:
-        yield
-    finally:
-        lock.release()
 
 
 def run_sweep(

@@ -60,7 +60,7 @@ from eqsb3.config import (
     sidecar,
     vec_normalize_kwargs,
 )
-from eqsb3.evaluation import EvaluationResult, make_eval_env, time_limit_of
+from eqsb3.evaluation import EvaluationResult, time_limit_of
 from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
 from eqsb3.schema import EXIT_INTERRUPTED, cli_error, one_line
 from eqsb3.serialization import LOAD_ERRORS
@@ -81,6 +81,7 @@ class RunResult:
     evaluated_after: int | None  #: trials trained at that evaluation
     n_basis: int | None  #: EQ's number of basis functions at the end (None for other algorithms)
     wall_time: float  #: seconds spent in this run
+    callbacks: dict[str, Any] = dataclasses.field(default_factory=dict)  #: the named ones, at the end
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -265,7 +266,7 @@ def build_callbacks(
     callbacks.append(counter)
     ev = config.callbacks.evaluation
     if ev.enabled:
-        eval_env = make_eval_env(config.env.id, config.env.kwargs, n_envs=ev.n_envs, seed=ev.seed)
+        eval_env = make_vec_env(config.env.id, ev.n_envs, ev.seed, env_kwargs=config.env.kwargs)
         if (normalize := vec_normalize_kwargs(config)) is not None:  # synced before each evaluation
             eval_env = VecNormalize(eval_env, **normalize | {"training": False, "norm_reward": False})
         common = {"rules": ev.rules, "seed": ev.seed}
@@ -350,7 +351,7 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         what = f"{run_config.name} seed {seed}: training {run_config.algo.name} on {run_config.env.id}"
         print(f"{PROG}: {what} -> {run_dir}", flush=True)
         interrupt = StopTrainingOnInterrupt(PROG)
-        with interrupt.catching_sigint():
+        with handling_sigint(interrupt.on_sigint):  # a no-op outside the main thread
             model.learn(
                 total_timesteps=steps,
                 callback=CallbackList([*callbacks, interrupt]),
@@ -407,7 +408,7 @@ def _finish(
     results = dict(evaluation.last_results) if evaluation is not None else {}
     after, trials = history[-1]["trials"] if history else None, named["counter"].n_trials
     n_basis = int(n_basis) if n_basis is not None else None
-    result = RunResult(run_dir, status, int(model.num_timesteps), trials, results, after, n_basis, 0.0)
+    result = RunResult(run_dir, status, int(model.num_timesteps), trials, results, after, n_basis, 0.0, named)
     _save_atomic(model.save, run_dir / "model.zip")
     if "unification" in named:
         _save_atomic(named["unification"].save, run_dir / "unification.npz")

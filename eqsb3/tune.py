@@ -24,10 +24,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 from eqsb3 import schema
-from eqsb3.config import Config, check_config, dump_config, find_config, from_dict
-from eqsb3.evaluation import read_evaluations
+from eqsb3.config import Config, check_config, dump_config, from_dict
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
-from eqsb3.report import report_after
+from eqsb3.report import RunInfo, pick, report_after
 from eqsb3.schema import ConfigError, cli_error
 from eqsb3.sweep import (
     Job,
@@ -35,6 +34,7 @@ from eqsb3.sweep import (
     add_backend_options,
     check_backend,
     import_extra,
+    read_tool_config,
     resolve_config,
     run_jobs,
 )
@@ -143,11 +143,10 @@ def objective_of(run_dir: str | Path, after_trials: int, rule: str) -> float:
     :raises ValueError: when the run has no such evaluation
     """
     path = Path(run_dir) / "evaluations.csv"
-    rows = read_evaluations(path) if path.is_file() else []
-    values = [r["mean_steps_to_goal"] for r in rows if r["trials"] == after_trials and r["rule"] == rule]
-    if not values:
+    row = pick(RunInfo("", path.parent, {}).evaluations(), trials=after_trials, rule=rule)
+    if row is None:
         raise ValueError(f"no {rule} evaluation after {after_trials} trials in {path}")
-    return float(values[-1])
+    return float(row["mean_steps_to_goal"])
 
 
 def run_trial(plan: TunePlan, params: dict[str, Any], name: str, log_dir: str) -> dict[str, Any]:
@@ -199,9 +198,7 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
 
     :raises ConfigError: on the first problem (one line naming the key)
     """
-    if not isinstance(data, dict):
-        raise ConfigError("config", f"expected a mapping, found {schema.describe_value(data)}")
-    spec = schema.build(TuneConfig, data)
+    spec = schema.build(TuneConfig, data)  # ("config: expected a mapping" for anything else)
     spec.name = spec.name if spec.name is not None else name or "tune"
     schema.check_folder_name("name", spec.name)
     schema.check_seeds("seeds", spec.seeds)
@@ -261,13 +258,8 @@ def load_tune(
     :param name: replaces ``name``
     :raises ConfigError: on any problem
     """
-    path = find_config(path_or_name).resolve()
-    data = schema.read_yaml(path)
-    if overrides:
-        existing = data.get("overrides")
-        data["overrides"] = [*(existing if isinstance(existing, list) else []), *overrides]
     replaced = {"seeds": None if seeds is None else list(seeds), "n_trials": n_trials, "name": name}
-    data.update({k: v for k, v in replaced.items() if v is not None})
+    path, data = read_tool_config(path_or_name, overrides, **replaced)
     return parse_tune(data, name=path.stem, source=path)
 
 
@@ -423,7 +415,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--n-trials", type=int, metavar="N", help="number of trials (replaces n_trials)")
     args = parser.parse_args(argv)
     try:
-        schema.check_positive("--n-trials", args.n_trials)
+        if args.n_trials is not None:
+            schema.convert(args.n_trials, schema.PositiveInt, "--n-trials")
         check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)
