@@ -5,7 +5,7 @@
 # sweep_summary.csv, learning_curves.png and final_metrics.md.
 name: compare_ball
 configs:                        # shipped names or paths; {config: ..., label: ..., set: ..., grid: ...}
-  - ball_eq                     # EQ: 4 x 4 Gaussians + unification
+  - ball_eq                     # EQ: a 5 x 2 Gaussian start + unification
   - ball_qlearning              # tabular Q-learning: EQ with a rectangular basis
   - ball_dqn                    # SB3's DQN
 seeds: [0, 1, 2, 3, 4]          # every cell runs once per seed
