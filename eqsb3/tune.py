@@ -24,20 +24,12 @@ from pathlib import Path
 from typing import Any, Literal
 
 from eqsb3 import schema
+from eqsb3.backends import Job, Outcome, add_backend_options, check_backend, import_extra, run_jobs
 from eqsb3.config import Config, check_config, dump_config, from_dict
 from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import RunInfo, pick, report_after
 from eqsb3.schema import ConfigError, cli_error
-from eqsb3.sweep import (
-    Job,
-    Outcome,
-    add_backend_options,
-    check_backend,
-    import_extra,
-    read_tool_config,
-    resolve_config,
-    run_jobs,
-)
+from eqsb3.sweep import read_tool_config, resolve_config
 
 PROG = "eqsb3.tune"
 EXIT_ALL_FAILED, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED

@@ -25,8 +25,9 @@ from pathlib import Path
 
 import torch
 
+from eqsb3.backends import default_workers
 from eqsb3.config import from_dict
-from eqsb3.sweep import SweepPlan, default_workers, run_sweep, sweep_from_dict
+from eqsb3.sweep import SweepPlan, run_sweep, sweep_from_dict
 from eqsb3.train import run
 
 
