@@ -283,6 +283,7 @@ def similarity_matrix(
     a: float,
     b: float,
     distances: np.ndarray | None = None,
+    value_weight: float = 0.0,
 ) -> np.ndarray:
     """The similarities ``s_n(m)`` (eq. 16) of every ordered pair of basis functions.
 
@@ -290,6 +291,13 @@ def similarity_matrix(
     distribution at centre n (eqs. 12-13) and ``d_n`` the Mahalanobis distance in basis n's
     metric (eq. 15). The matrix is not symmetric. Its diagonal is 0: a function is always
     similar to itself and is never merged with itself.
+
+    Beyond the paper, ``value_weight = c > 0`` adds ``- c ((V_n - V_m) / sd(V))^2`` to the
+    exponent, with ``V_n = max_a U(mu_n, a)`` and ``sd(V)`` their standard deviation over the
+    centres: two functions that prefer the same actions but sit at different heights of the
+    value function (MountainCar's spiral) are no longer alike. Scale-free: it does not change
+    when every ``U`` is multiplied by a positive constant or shifted; no term when all ``V``
+    are equal.
 
     :param centers: shape (N, d)
     :param precisions: shape (N, d, d)
@@ -299,12 +307,17 @@ def similarity_matrix(
     :param b: weight of the distance term
     :param distances: :func:`center_distances` of ``centers`` and ``precisions`` when the
         caller keeps them (they change only with the basis, not with the weights)
+    :param value_weight: ``c`` of the value term (0: eq. 16 as printed)
     :return: shape (N, N), entry [n, m] = s_n(m)
     """
     log_p = log_boltzmann(u_at_centers, temperature)  # eqs. 12-13
     kl = kl_divergence(log_p[:, None, :], log_p[None, :, :])  # eq. 14, [n, m] = I(P_n; P_m)
     d2 = center_distances(centers, precisions) if distances is None else distances  # eq. 15
-    s = np.exp(-a * kl - b * d2)  # eq. 16
+    exponent = -a * kl - b * d2  # eq. 16
+    v = np.max(u_at_centers, axis=1) if value_weight > 0 and len(u_at_centers) else np.zeros(1)
+    if (spread := float(np.std(v))) > 0:  # beyond eq. 16: the values' heights
+        exponent -= value_weight * ((v[:, None] - v[None, :]) / spread) ** 2
+    s = np.exp(exponent)  # eq. 16
     s.flat[:: s.shape[1] + 1] = 0.0  # the diagonal (np.fill_diagonal's own way)
     return s
 

@@ -116,6 +116,7 @@ class UnificationConfig:
     min_basis: PositiveInt = 1  #: never merge below this many basis functions
     temperature: float | None = None  #: ``T`` of the K-L term (eqs. 12-14); None: the policy's
     gap_temperature: float | None = None  #: that ``T`` as a multiple of the mean action-value gap
+    value_weight: float = 0.0  #: weight of the value term added to eq. 16 (0: the paper's)
     log_figure: bool = True  #: draw ``eq/basis_allocation`` to TensorBoard
 
 

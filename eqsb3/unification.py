@@ -47,7 +47,9 @@ class UnificationCallback(BaseCallback):
     the Boltzmann distributions compared by the K-L term use ``T = c`` x the mean action-value
     gap at the centres (:func:`eqsb3.basis.value_gap_temperature`) instead of the policy's
     ``T``: eq. 16 then means the same whatever the reward scale. ``count_on="episode"``
-    makes the counter independent of how often the task rewards.
+    makes the counter independent of how often the task rewards. ``value_weight=c`` also
+    tells apart functions at different heights of the value function (scale-free too:
+    :func:`eqsb3.basis.similarity_matrix`).
 
     Logs ``eq/n_basis``, ``eq/merges`` and ``eq/insertions`` (cumulative) to the SB3 logger and, when a
     TensorBoard output is configured and ``log_figure`` is on, the figure
@@ -69,6 +71,7 @@ class UnificationCallback(BaseCallback):
         (eqs. 12-14); default: the policy's own ``T`` (eq. 27), as in the paper
     :param gap_temperature: instead, that ``T`` as a multiple of the mean action-value gap at
         the centres (scale-free; exclusive with ``temperature``)
+    :param value_weight: weight of the value term added to eq. 16 (0: the paper's eq. 16)
     :param growth: insert basis functions too (:class:`~eqsb3.growth.Growth`); ``None``: the
         paper (the basis only shrinks)
     :param merge: merge pairs (the paper); ``False`` with ``growth`` grows only
@@ -91,6 +94,7 @@ class UnificationCallback(BaseCallback):
         min_basis: int = 1,
         temperature: float | None = None,
         gap_temperature: float | None = None,
+        value_weight: float = 0.0,
         growth: Growth | None = None,
         merge: bool = True,
         log_figure: bool = True,
@@ -117,6 +121,9 @@ class UnificationCallback(BaseCallback):
         if gap_temperature is not None and temperature is not None:
             raise ValueError("give temperature or gap_temperature, not both")
         self.gap_temperature = gap_temperature
+        if not value_weight >= 0:
+            raise ValueError(f"value_weight must be >= 0, got {value_weight}")
+        self.value_weight = float(value_weight)
         self.growth = growth
         self.merge_pairs = bool(merge)
         self.log_figure = log_figure
@@ -245,9 +252,8 @@ class UnificationCallback(BaseCallback):
         assert self._center_features is not None
         u = policy.utilities(*self._center_features)  # U(mu_n, .): eqs. 12-13 at the centres
         temperature = self.kl_temperature(u)
-        return bf.similarity_matrix(
-            policy.mu_np, policy.precisions, u, temperature, self.a, self.b, self._center_distances
-        )
+        args = (policy.mu_np, policy.precisions, u, temperature, self.a, self.b, self._center_distances)
+        return bf.similarity_matrix(*args, value_weight=self.value_weight)
 
     def update(self, ticks: int = 1) -> bool:
         """Advance ``t`` by ``ticks`` (eq. 18), then merge the most similar pair if above ``th``.

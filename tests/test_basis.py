@@ -110,6 +110,31 @@ def test_kl_and_similarity_by_hand() -> None:
     assert s[0, 0] == 0 and s[1, 1] == 0  # a function is never merged with itself
 
 
+def test_value_term_of_the_similarity_by_hand() -> None:
+    # three 1-D Gaussians at 0, 1, 3 (unit variances), the K-L term off (a = 0); V = max_a U = (0, 1, 2)
+    centers, precisions = np.array([[0.0], [1.0], [3.0]]), np.ones((3, 1, 1))
+    u = np.array([[0.0, 0.0], [1.0, 0.4], [1.0, 2.0]])
+    # sd(V) = sqrt(2/3): ((V_n - V_m) / sd)^2 = 1.5 for neighbours in V, 6 for 0 and 2
+    # d^2 = 1 (0-1), 9 (0-3), 4 (1-3); s = exp(-b d^2 - c (dV / sd)^2), b = 0.5, c = 2
+    expected = np.exp(
+        -np.array([[0, 0.5 + 3.0, 4.5 + 12.0], [0.5 + 3.0, 0, 2.0 + 3.0], [4.5 + 12.0, 2.0 + 3.0, 0]])
+    )
+    np.fill_diagonal(expected, 0.0)
+    s = bf.similarity_matrix(centers, precisions, u, 0.1, a=0.0, b=0.5, value_weight=2.0)
+    np.testing.assert_allclose(s, expected, rtol=1e-12)
+    # scale-free: every U times 7, shifted by -3
+    s_scaled = bf.similarity_matrix(centers, precisions, 7.0 * u - 3.0, 0.1, a=0.0, b=0.5, value_weight=2.0)
+    np.testing.assert_allclose(s_scaled, expected, rtol=1e-12)
+    # value_weight 0 is eq. 16 as printed; equal values add no term
+    plain = np.exp(-0.5 * np.array([[0, 1.0, 9.0], [1.0, 0, 4.0], [9.0, 4.0, 0]]))
+    np.fill_diagonal(plain, 0.0)
+    np.testing.assert_allclose(bf.similarity_matrix(centers, precisions, u, 0.1, 0.0, 0.5), plain, rtol=1e-12)
+    flat = np.ones((3, 2))
+    np.testing.assert_allclose(
+        bf.similarity_matrix(centers, precisions, flat, 0.1, 1.0, 0.5, value_weight=2.0), plain
+    )
+
+
 def test_kl_is_zero_for_equal_and_positive_otherwise() -> None:
     lp = bf.log_boltzmann(np.array([1.0, 2.0, 3.0]), 1.0)
     lq = bf.log_boltzmann(np.array([3.0, 2.0, 1.0]), 1.0)

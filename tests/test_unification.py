@@ -331,6 +331,22 @@ def test_the_callbacks_own_temperature_enters_the_kl_term() -> None:
     assert s01(0.5) != pytest.approx(s01(0.1), rel=1e-3)  # the two temperatures are told apart
 
 
+def test_the_callbacks_value_weight_enters_eq_16() -> None:
+    # W_0 = (1, 1), W_1 = (0, 0): U(mu_0) = (1, 1), U(mu_1) = B_0(1) (1, 1) = e^-1/2 (1, 1) (eq. 3):
+    # uniform distributions, K-L 0; V = (1, e^-1/2), sd(V) = (1 - e^-1/2) / 2, ((V_0 - V_1) / sd)^2 = 4
+    model, cb = _two_gaussians()
+    cb.value_weight = 0.25
+    model.policy.weights.copy_(th.tensor([[1.0, 1.0], [0.0, 0.0]], dtype=th.float64))
+    cb.threshold = 10.0
+    cb.update()
+    assert cb.S is not None
+    expected = 0.1 * np.exp(-np.array([[0.0, 0.5 * 1.0 + 1.0], [0.5 * 0.25 + 1.0, 0.0]]))  # eqs. 16, 18
+    np.fill_diagonal(expected, 0.0)
+    np.testing.assert_allclose(cb.S, expected, rtol=1e-12)
+    with pytest.raises(ValueError, match="value_weight"):
+        UnificationCallback(value_weight=-1.0)
+
+
 class StopAtBasis(BaseCallback):
     """Stops training once the basis is down to ``n`` functions."""
 

@@ -1,6 +1,6 @@
 # The classic-control benchmark (issue 11; python -m eqsb3.sweep --config compare_classic):
 # per Gymnasium task, EQ (on MountainCar also, at a constant alpha 0.5, its fixed 8 x 8 Gaussians
-# against growth + merging); tabular Q-learning on a fixed grid (EQ's own config with a
+# against growth + merging, without and with the value term); tabular Q-learning on a fixed grid (EQ's own config with a
 # rectangular basis, no growth, no unification: the same trainer and update rule); SB3's
 # DQN, sb3-contrib's QR-DQN (pip install ".[contrib]") and SB3's PPO with RL Baselines3
 # Zoo's tuned hyperparameters. 5 seeds each; every cell is an ordinary trainer run: EQ with
@@ -29,6 +29,13 @@ configs:
           callbacks.unification.b: 0.5, callbacks.unification.beta: 0.05,
           callbacks.unification.threshold: 0.2, callbacks.unification.gap_temperature: 0.5,
           callbacks.unification.count_on: episode}
+  - config: mountaincar_eq              # ... and with the value term in eq. 16 (value_weight, b 1):
+    label: mountaincar_growth_merge_value  # functions at different heights of V stay apart
+    set: {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true, callbacks.growth.coverage: 0.1,
+          callbacks.unification.enabled: true, callbacks.unification.a: 50.0,
+          callbacks.unification.b: 1.0, callbacks.unification.beta: 0.05,
+          callbacks.unification.threshold: 0.2, callbacks.unification.gap_temperature: 0.5,
+          callbacks.unification.count_on: episode, callbacks.unification.value_weight: 10.0}
   - mountaincar_dqn
   - mountaincar_qrdqn
   - mountaincar_ppo
