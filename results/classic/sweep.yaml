@@ -34,6 +34,21 @@ configs:
     callbacks.unification.gap_temperature: 0.5
     callbacks.unification.count_on: episode
   grid: {}
+- config: mountaincar_eq
+  label: mountaincar_growth_merge_value
+  set:
+    algo.kwargs.learning_rate: 0.5
+    callbacks.growth.enabled: true
+    callbacks.growth.coverage: 0.1
+    callbacks.unification.enabled: true
+    callbacks.unification.a: 50.0
+    callbacks.unification.b: 1.0
+    callbacks.unification.beta: 0.05
+    callbacks.unification.threshold: 0.2
+    callbacks.unification.gap_temperature: 0.5
+    callbacks.unification.count_on: episode
+    callbacks.unification.value_weight: 10.0
+  grid: {}
 - config: mountaincar_dqn
   label: null
   set: {}
@@ -114,3 +129,4 @@ report:
   labels: {}
   colors: {}
   paper: null
+  out: null
