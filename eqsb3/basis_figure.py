@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import PatchCollection
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Ellipse, Patch
 
@@ -18,7 +19,8 @@ if TYPE_CHECKING:
 
     from eqsb3.policies import RBFPolicy
 
-_GRID = 121  # resolution of the greedy-action map
+_GRID = 121  # resolution of the greedy-action map (points per axis) ...
+_MAP_EVALUATIONS = 4_000_000  # ... fewer when points x functions exceed this (hundreds of functions)
 
 
 def plot_basis_allocation(
@@ -76,29 +78,23 @@ def plot_basis_allocation(
         ax.set_ylim(0, 1.05)
         ax.set_ylabel("B_m(x)")
     else:
-        g0, g1 = np.linspace(low[0], high[0], _GRID), np.linspace(low[1], high[1], _GRID)
-        mesh = np.zeros((_GRID * _GRID, d))
+        n = int(np.clip(np.sqrt(_MAP_EVALUATIONS / max(policy.n_basis, 1)), 41, _GRID))
+        g0, g1 = np.linspace(low[0], high[0], n), np.linspace(low[1], high[1], n)
+        mesh = np.zeros((n * n, d))
         mesh[:, :2] = np.stack(np.meshgrid(g0, g1, indexing="xy"), axis=-1).reshape(-1, 2)
         if d > 2:  # other axes at the middle of their range
             mesh[:, 2:] = 0.5 * (low[2:] + high[2:])
-        actions = policy.q_values(mesh).argmax(axis=1).reshape(_GRID, _GRID)
+        actions = policy.q_values(mesh).argmax(axis=1).reshape(n, n)
         ax.imshow(actions, extent=(low[0], high[0], low[1], high[1]), interpolation="nearest", **background)
-        for m in range(policy.n_basis):
-            vals, vecs = np.linalg.eigh(policy.cov_np[m][:2, :2])
-            angle = float(np.degrees(np.arctan2(vecs[1, -1], vecs[0, -1])))
-            color = palette[int(greedy[m])]
-            ax.add_patch(
-                Ellipse(
-                    (float(centers[m, 0]), float(centers[m, 1])),
-                    2 * np.sqrt(vals[-1]),
-                    2 * np.sqrt(vals[0]),
-                    angle=angle,
-                    facecolor="none",
-                    edgecolor=color,
-                    lw=2,
-                )
-            )
-            ax.plot(centers[m, 0], centers[m, 1], "o", color=color, ms=7, mec="black", mew=0.8)
+        vals, vecs = np.linalg.eigh(policy.cov_np[:, :2, :2])  # 1-sigma ellipses of the first two axes
+        angles = np.degrees(np.arctan2(vecs[:, 1, -1], vecs[:, 0, -1]))
+        sizes = 2 * np.sqrt(vals)
+        shapes = zip(centers[:, :2], sizes[:, -1], sizes[:, 0], angles, strict=True)
+        ellipses = [Ellipse(c, w, h, angle=a) for c, w, h, a in shapes]
+        colors = [palette[int(a)] for a in greedy]
+        # one collection each (not an artist per function: hundreds of functions draw in a blink)
+        ax.add_collection(PatchCollection(ellipses, facecolors="none", edgecolors=colors, linewidths=2))
+        ax.scatter(centers[:, 0], centers[:, 1], s=49, c=colors, edgecolors="black", linewidths=0.8, zorder=3)
         ax.set_xlim(low[0], high[0])
         ax.set_ylim(low[1], high[1])
     labels = list(axis_labels) if axis_labels is not None else [f"x{i}" for i in range(d)]

@@ -355,6 +355,10 @@ class RBFPolicy(BasePolicy):
         if self.mu_np.shape[0] == 0:  # no basis function yet: U = 0 and nothing to update
             b = np.zeros((x.shape[0], 0))
             return b, b
+        rows = max(1, CHUNK_ELEMENTS // self.mu_np.size)  # the (B, N, d) temporaries below
+        if x.shape[0] > rows:  # a large batch (a figure's mesh): the same values, row by row, in chunks
+            parts = [self.features(x[i : i + rows]) for i in range(0, x.shape[0], rows)]
+            return np.concatenate([b for b, _ in parts]), np.concatenate([phi for _, phi in parts])
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
             np.multiply(diff, diff, out=diff)
@@ -403,6 +407,10 @@ class RBFPolicy(BasePolicy):
 
     def forward(self, obs: th.Tensor, deterministic: bool = False) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
+
+
+#: the most elements of the (B, N, d) temporaries of :meth:`RBFPolicy.features` (8 MB of float64)
+CHUNK_ELEMENTS = 1 << 20
 
 
 def _sum_last_axis(a: np.ndarray) -> np.ndarray:

@@ -161,6 +161,24 @@ def test_far_from_every_centre_is_finite() -> None:
     assert w[1].max() < 1e-120 * w[0].max()
 
 
+def test_a_large_batch_is_computed_in_chunks_with_the_same_values(monkeypatch: pytest.MonkeyPatch) -> None:
+    import eqsb3.policies
+
+    # 3 x 3 Gaussians on a 2-D box, a batch of 1001 points, chunks of 7 rows (the last one short)
+    policy = EQ("RBFPolicy", make_walk(), policy_kwargs=dict(grid=[3, 3]), seed=0).policy
+    x = np.random.default_rng(0).uniform(-0.5, 1.5, size=(1001, 2))
+    monkeypatch.setattr(eqsb3.policies, "CHUNK_ELEMENTS", 7 * policy.mu_np.size)
+    b, phi = policy.features(x)
+    # eq. 5 by hand, diagonal covariances: B_m(x) = exp(-1/2 sum_i (x_i - mu_mi)^2 / sigma_mi^2)
+    var = np.einsum("nii->ni", policy.cov_np)
+    expected = np.exp(-0.5 * (((x[:, None, :] - policy.mu_np) ** 2) / var).sum(axis=2))
+    np.testing.assert_allclose(b, expected, rtol=1e-12)
+    np.testing.assert_allclose(phi, expected / expected.sum(axis=1, keepdims=True), rtol=1e-12)  # eq. 10
+    monkeypatch.setattr(eqsb3.policies, "CHUNK_ELEMENTS", 10**12)  # one piece: the same bits
+    whole_b, whole_phi = policy.features(x)
+    assert np.array_equal(b, whole_b) and np.array_equal(phi, whole_phi)
+
+
 def test_predict_greedy_and_boltzmann() -> None:
     model, _ = _one_step_model(terminal=False)
     obs = np.array([[0.5], [1.0]], dtype=np.float32)
