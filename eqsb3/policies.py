@@ -349,16 +349,16 @@ class RBFPolicy(BasePolicy):
             if total1 > 1e-250:
                 return b1, b1 / total1  # eq. 10
             return b1, bf.normalized_gaussian_activations(-2.0 * z1)  # eq. 10
+        rows = max(1, CHUNK_ELEMENTS // max(self.mu_np.size, 1))  # the (B, N, d) temporaries below
+        if x.shape[0] > rows:  # a large batch (a figure's mesh): in chunks of rows
+            parts = [self.features(x[i : i + rows]) for i in range(0, x.shape[0], rows)]
+            return np.concatenate([b for b, _ in parts]), np.concatenate([phi for _, phi in parts])
         if self.basis == "rectangular":
             b = bf.rectangular_activations(x, self.low_np, self.high_np, self.space_high_np)  # eq. 4
             return b, bf.normalize_activations(b)  # eq. 10
         if self.mu_np.shape[0] == 0:  # no basis function yet: U = 0 and nothing to update
             b = np.zeros((x.shape[0], 0))
             return b, b
-        rows = max(1, CHUNK_ELEMENTS // self.mu_np.size)  # the (B, N, d) temporaries below
-        if x.shape[0] > rows:  # a large batch (a figure's mesh): the same values, row by row, in chunks
-            parts = [self.features(x[i : i + rows]) for i in range(0, x.shape[0], rows)]
-            return np.concatenate([b for b, _ in parts]), np.concatenate([phi for _, phi in parts])
         if self._diagonal:
             diff = x[:, None, :] - self.mu_np
             np.multiply(diff, diff, out=diff)

@@ -177,6 +177,15 @@ def test_a_large_batch_is_computed_in_chunks_with_the_same_values(monkeypatch: p
     monkeypatch.setattr(eqsb3.policies, "CHUNK_ELEMENTS", 10**12)  # one piece: the same bits
     whole_b, whole_phi = policy.features(x)
     assert np.array_equal(b, whole_b) and np.array_equal(phi, whole_phi)
+    # the rectangular basis too: every point of the box in exactly one of the 9 cells (eq. 4)
+    cells = EQ("RBFPolicy", make_walk(), policy_kwargs=dict(basis="rectangular", grid=[3, 3]), seed=0).policy
+    inside = np.random.default_rng(1).uniform(0, 1, size=(1001, 2))
+    whole = cells.features(inside)[0]
+    monkeypatch.setattr(eqsb3.policies, "CHUNK_ELEMENTS", 7 * cells.mu_np.size)
+    chunked = cells.features(inside)[0]
+    assert np.array_equal(chunked, whole) and np.all(chunked.sum(axis=1) == 1.0)
+    index = np.minimum((inside * 3).astype(int), 2)  # the cell of each point along each axis, by hand
+    assert len({tuple(i) for i in index[chunked.argmax(axis=1) == 0]}) == 1  # one cell holds them
 
 
 def test_predict_greedy_and_boltzmann() -> None:
