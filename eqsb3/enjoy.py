@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import math
-import sys
 from collections.abc import Sequence
 from functools import partial
 from pathlib import Path
@@ -30,7 +29,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from eqsb3.config import Config, ConfigError, load_config, resolve_algorithm, vec_normalize_kwargs
 from eqsb3.eq import EQ
 from eqsb3.evaluation import evaluate
-from eqsb3.schema import PositiveInt, cli_error, convert, one_line
+from eqsb3.schema import PositiveInt, cli_error, convert, one_line, run_cli
 from eqsb3.serialization import LOAD_ERRORS
 from eqsb3.train import load_statistics
 
@@ -141,4 +140,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_cli(main)

@@ -13,12 +13,13 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import os
 import sys
 import types
 import typing
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, NoReturn, Union, get_args, get_origin
 
 import yaml
 
@@ -44,6 +45,18 @@ def cli_error(prog: str, exc: ConfigError | KeyboardInterrupt) -> int:
     interrupted = isinstance(exc, KeyboardInterrupt)
     print(f"{prog}: interrupted" if interrupted else f"{prog}: error: {exc}", file=sys.stderr)
     return EXIT_INTERRUPTED if interrupted else EXIT_CONFIG_ERROR
+
+
+def run_cli(main: Callable[[], int]) -> NoReturn:
+    """``sys.exit(main())`` of a command-line tool, without a traceback when its output goes to a
+    pipe closed early (``... --dry-run | head``): Python's recipe, stdout pointed at devnull."""
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 1
+    sys.exit(code)
 
 
 def describe_type(tp: Any) -> str:

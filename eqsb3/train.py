@@ -62,7 +62,7 @@ from eqsb3.config import (
 )
 from eqsb3.evaluation import EvaluationResult, time_limit_of
 from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
-from eqsb3.schema import EXIT_INTERRUPTED, cli_error, one_line
+from eqsb3.schema import EXIT_INTERRUPTED, cli_error, one_line, run_cli
 from eqsb3.serialization import LOAD_ERRORS
 
 PROG = "eqsb3.train"
@@ -485,4 +485,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_cli(main)

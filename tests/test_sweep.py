@@ -389,3 +389,17 @@ def test_the_self_organization_screen_and_the_mountaincar_pair() -> None:
     assert not fixed["callbacks"]["growth"]["enabled"] and not fixed["callbacks"]["unification"]["enabled"]
     assert grown["callbacks"]["growth"]["enabled"] and grown["callbacks"]["unification"]["enabled"]
     assert fixed["algo"]["policy_kwargs"]["grid"] == [8, 8] == grown["algo"]["policy_kwargs"]["grid"]
+
+
+def test_dry_run_into_a_pipe_closed_early_prints_no_traceback(tmp_path: Path) -> None:
+    import subprocess
+
+    # the reader is gone before the sweep prints (as `| head` once it has its lines)
+    argv = [sys.executable, "-m", "eqsb3.sweep", "--config", "compare_classic", "--dry-run"]
+    proc = subprocess.Popen(
+        [*argv, "--log-dir", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 1 and "Traceback" not in err and "BrokenPipeError" not in err
