@@ -314,9 +314,10 @@ def similarity_matrix(
     kl = kl_divergence(log_p[:, None, :], log_p[None, :, :])  # eq. 14, [n, m] = I(P_n; P_m)
     d2 = center_distances(centers, precisions) if distances is None else distances  # eq. 15
     exponent = -a * kl - b * d2  # eq. 16
-    v = np.max(u_at_centers, axis=1) if value_weight > 0 and len(u_at_centers) else np.zeros(1)
-    if (spread := float(np.std(v))) > 0:  # beyond eq. 16: the values' heights
-        exponent -= value_weight * ((v[:, None] - v[None, :]) / spread) ** 2
+    if value_weight > 0 and len(u_at_centers):  # beyond eq. 16: the values' heights
+        v = np.max(u_at_centers, axis=1)
+        if (spread := float(np.std(v))) > 0:
+            exponent -= value_weight * ((v[:, None] - v[None, :]) / spread) ** 2
     s = np.exp(exponent)  # eq. 16
     s.flat[:: s.shape[1] + 1] = 0.0  # the diagonal (np.fill_diagonal's own way)
     return s

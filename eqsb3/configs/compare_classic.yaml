@@ -24,18 +24,14 @@ configs:
           callbacks.unification.enabled: false}
   - config: mountaincar_eq              # ... and with ball_eq's growth and unification
     label: mountaincar_growth_merge     # (scripts/self_org.py's pair, until 57ec12a)
-    set: {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true, callbacks.growth.coverage: 0.1,
-          callbacks.unification.enabled: true, callbacks.unification.a: 50.0,
-          callbacks.unification.b: 0.5, callbacks.unification.beta: 0.05,
-          callbacks.unification.threshold: 0.2, callbacks.unification.gap_temperature: 0.5,
-          callbacks.unification.count_on: episode}
+    set: &growth_merge {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true,
+          callbacks.growth.coverage: 0.1, callbacks.unification.enabled: true,
+          callbacks.unification.a: 50.0, callbacks.unification.b: 0.5,
+          callbacks.unification.beta: 0.05, callbacks.unification.threshold: 0.2,
+          callbacks.unification.gap_temperature: 0.5, callbacks.unification.count_on: episode}
   - config: mountaincar_eq              # ... and with the value term in eq. 16 (value_weight, b 1):
     label: mountaincar_growth_merge_value  # functions at different heights of V stay apart
-    set: {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true, callbacks.growth.coverage: 0.1,
-          callbacks.unification.enabled: true, callbacks.unification.a: 50.0,
-          callbacks.unification.b: 1.0, callbacks.unification.beta: 0.05,
-          callbacks.unification.threshold: 0.2, callbacks.unification.gap_temperature: 0.5,
-          callbacks.unification.count_on: episode, callbacks.unification.value_weight: 10.0}
+    set: {<<: *growth_merge, callbacks.unification.b: 1.0, callbacks.unification.value_weight: 10.0}
   - mountaincar_dqn
   - mountaincar_qrdqn
   - mountaincar_ppo
