@@ -18,7 +18,7 @@ import multiprocessing
 import os
 import signal
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -197,36 +197,22 @@ def import_extra(module: str, what: str = "for --backend ray") -> Any:
         raise ConfigError("--backend", message) from None
 
 
-@contextlib.contextmanager
-def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[Any]:
-    """Ray for the duration: a running ``ray.init``, else a new local instance (``address`` ``None``,
-    ``num_cpus`` CPUs) or the cluster at ``address`` (``auto``, ``HOST:PORT``), shut down after."""
-    ray = import_extra("ray")
-    if ray.is_initialized():
-        yield ray
-        return
-    kwargs: dict[str, Any] = {
-        "include_dashboard": False,
-        "configure_logging": True,
-        "logging_level": "warning",
-    }
-    local = {"address": "local", "num_cpus": num_cpus or default_workers()}
-    ray.init(**(local if address is None else {"address": address}), **kwargs)
-    try:
-        yield ray
-    finally:
-        ray.shutdown()
-
-
 def run_ray(
     jobs: Iterable[Job],
     on_done: Callable[[Job, Outcome], None],
     address: str | None = None,
     max_concurrent: int | None = None,
 ) -> bool:
-    """Run jobs as Ray tasks, one CPU each (see :func:`drive`)."""
+    """Run jobs as Ray tasks, one CPU each (see :func:`drive`), on a running ``ray.init``, else on a
+    new local instance (``address`` None) or the cluster at ``address`` (``auto``, ``HOST:PORT``), shut
+    down after."""
+    ray = import_extra("ray")
     limit = max_concurrent or (None if address is not None else default_workers())
-    with ray_session(address, num_cpus=limit) as ray:
+    own = not ray.is_initialized()
+    if own:
+        where = {"address": "local", "num_cpus": limit} if address is None else {"address": address}
+        ray.init(**where, include_dashboard=False, configure_logging=True, logging_level="warning")
+    try:
         task = ray.remote(num_cpus=1, max_retries=0)(call_job)
 
         def settle(ref: Any) -> Outcome:
@@ -244,6 +230,9 @@ def run_ray(
 
         submit, wait = (lambda job: task.remote(job.fn, job.args)), (lambda refs: ray.wait(refs)[0])
         return drive(jobs, on_done, limit, submit, wait, settle, interrupt)
+    finally:
+        if own:
+            ray.shutdown()
 
 
 def run_jobs(

@@ -74,21 +74,16 @@ class EnvConfig:
     kwargs: dict[str, Any] = field(default_factory=dict)  #: keyword arguments of ``gymnasium.make``
     n_envs: PositiveInt = 1  #: training envs
     vec_env: Literal["dummy", "subproc"] = "dummy"  #: DummyVecEnv or SubprocVecEnv
-    #: RL Zoo's ``normalize``: a VecNormalize, ``true`` for its defaults or a mapping of its kwargs
-    #: (gamma: ``algo.kwargs.gamma``); its statistics are saved, evaluated with and resumed
-    normalize: bool | dict[str, Any] = False
+    normalize: bool | dict[str, Any] = False  #: RL Zoo's ``normalize``: true or VecNormalize's kwargs
 
 
 @dataclass
 class AlgoConfig:
     """The algorithm and its policy."""
 
-    #: ``eq``, ``dqn``, ``ppo``, ``a2c``, ``qrdqn`` (sb3-contrib) or ``module:Class`` of an SB3 algorithm
-    name: str = "eq"
-    #: a policy alias of the algorithm or ``module:Class``; None: RBFPolicy for EQ, MlpPolicy otherwise
-    policy: str | None = None
-    #: the algorithm's constructor kwargs (learning_rate, clip_range: also RL Zoo's "lin_<x>")
-    kwargs: dict[str, Any] = field(default_factory=dict)
+    name: str = "eq"  #: ``eq``, ``dqn``, ``ppo``, ``a2c``, ``qrdqn`` (sb3-contrib) or ``module:Class``
+    policy: str | None = None  #: an alias or ``module:Class``; None: RBFPolicy for EQ, MlpPolicy otherwise
+    kwargs: dict[str, Any] = field(default_factory=dict)  #: the constructor's (also RL Zoo's "lin_<x>")
     policy_kwargs: dict[str, Any] = field(default_factory=dict)  #: the policy's constructor kwargs
     device: str = "cpu"  #: torch device (the policies are tiny: cpu is the fast choice)
 
@@ -155,8 +150,7 @@ class EvaluationConfig:
     rules: list[Literal["greedy", "stochastic"]] = field(default_factory=lambda: ["greedy", "stochastic"])
     n_envs: PositiveInt = 1  #: evaluation envs stepped together (results depend on it)
     final: bool = True  #: evaluate when training ends, unless that step was just evaluated
-    #: robustness: name -> env kwargs on top of ``env.kwargs``; the final model into ``robustness.csv``
-    conditions: dict[str, dict[str, Any]] = field(default_factory=dict)
+    conditions: dict[str, dict[str, Any]] = field(default_factory=dict)  #: robustness: name -> env kwargs
 
 
 @dataclass
@@ -174,8 +168,7 @@ class LoggingConfig:
     """Logging."""
 
     tensorboard: bool = True
-    #: ``auto``: on in a terminal unless ``CI`` is set (needs tqdm and rich)
-    progress_bar: bool | Literal["auto"] = "auto"
+    progress_bar: bool | Literal["auto"] = "auto"  #: ``auto``: on in a terminal unless ``CI`` is set
     log_interval: PositiveInt = 1  #: dump ``rollout/*`` every this many episodes (off-policy) or rollouts
     verbose: Literal[0, 1, 2] = 0  #: 0: the trainer's lines; 1: also SB3's tables; 2: debug
 
@@ -189,8 +182,7 @@ class Config:
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
     seeds: list[int] = field(default_factory=lambda: [0])  #: one run per seed, one after another
-    #: a checkpoint ``.zip`` (or a run folder: its newest checkpoint, else model.zip) to continue from
-    resume: str | None = None
+    resume: str | None = None  #: a checkpoint ``.zip`` (or a run folder: its newest) to continue from
     callbacks: CallbacksConfig = field(default_factory=CallbacksConfig)
     logging: LoggingConfig = field(default_factory=LoggingConfig)
 

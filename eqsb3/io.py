@@ -41,22 +41,17 @@ def csv_value(value: Any) -> Any:
     return str(value) if isinstance(value, Path) else value
 
 
-def csv_text(rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> str:
-    """Rows as CSV text."""
+def write_csv(
+    path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None, append: bool = False
+) -> None:
+    """The one CSV writer: a whole table written atomically, or rows appended to a growing log."""
     if fields is None:
         fields = list(dict.fromkeys(k for row in rows for k in row))
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
     writer.writerows({k: csv_value(row.get(k)) for k in fields} for row in rows)
-    return buffer.getvalue()
-
-
-def write_csv(
-    path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None, append: bool = False
-) -> None:
-    """The one CSV writer: a whole table written atomically, or rows appended to a growing log."""
-    text = csv_text(rows, fields)
+    text = buffer.getvalue()
     if not append:
         write_text_atomic(path, text)
         return

@@ -68,14 +68,13 @@ class RunInfo:
 
 @dataclass
 class ReportOutputs:
-    """What :func:`report_sweep` wrote: curves, table (markdown, CSV), its rows, the cells that failed."""
+    """What :func:`report_sweep` wrote: curves, table (markdown, CSV), its rows, the thresholds files."""
 
     png: Path
     markdown: Path
     csv: Path
     table: list[dict[str, Any]] = field(default_factory=list)
-    failures: list[dict[str, Any]] = field(default_factory=list)
-    thresholds: list[Path] = field(default_factory=list)  # with ``report.thresholds``: report_thresholds
+    thresholds: list[Path] = field(default_factory=list)
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -326,8 +325,8 @@ def plot_curves(
     panels = []
     for rule in rules or [r for r in RULES if r in found] + [r for r in found if r not in RULES]:
         series = [rows_series(rows, g, "mean_steps_to_goal", "trials", rule=rule) for g in groups]
-        title = RULE_TITLES.get(rule, rule)
-        panels.append(Panel(title, "trials (training episodes)", "mean steps to the goal", series))
+        heading = RULE_TITLES.get(rule, rule)  # not ``title``: the figure's
+        panels.append(Panel(heading, "trials (training episodes)", "mean steps to the goal", series))
     training = [(g, *training_curve(m)) for g, m in groups.items()]
     series = [Series(f"{g} (n={n})", x, m, h, marker=None) for g, x, m, h, n in training if len(x)]
     if series:
@@ -358,7 +357,7 @@ def report_sweep(
     write_csv(out / "final_metrics.csv", rows)
     spec = folder_report(root)
     extra = report_thresholds(runs, spec, out, root.resolve().name) if spec.thresholds else []
-    return ReportOutputs(png, md, out / "final_metrics.csv", rows, list(failures), extra)
+    return ReportOutputs(png, md, out / "final_metrics.csv", rows, extra)
 
 
 # ----------------------------------------------------------------------------- tables of stats rows
@@ -587,7 +586,6 @@ def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m eqsb3.report``."""
     parser = argparse.ArgumentParser(
         prog=PROG,
-        usage="python -m eqsb3.report FOLDER [FOLDER ...] [--out DIR] [--rule greedy|stochastic] [--paper]",
         description="Curves (95% bands), tables and CSVs of sweep folders or log dirs of trainer runs.",
     )
     parser.add_argument("folders", nargs="+", metavar="FOLDER", help="sweep folders (or log dirs of runs)")
@@ -602,12 +600,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     started = time.time()
     missing = [f for f in args.folders if not Path(f).is_dir()]
-    error = f"expected a folder, found no such folder {missing[0]!r}" if missing else None
-    if not error and not args.paper and len(args.folders) != 1:
-        error = f"expected one folder without --paper, found {len(args.folders)}"
     try:
-        if error:
-            raise ValueError(error)
+        if missing:
+            raise ValueError(f"expected a folder, found no such folder {missing[0]!r}")
+        if not args.paper and len(args.folders) != 1:
+            raise ValueError(f"expected one folder without --paper, found {len(args.folders)}")
         if args.paper:
             out = Path(args.out or "results/paper")
             command = "python -m eqsb3.report --paper " + " ".join(args.folders) + f" --out {out}"
@@ -617,12 +614,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{PROG}: {len(written)} files -> {out}")
             return 0
         outputs = report_sweep(args.folders[0], args.out, rules=args.rule)
-    except FileNotFoundError as exc:
-        print(f"{PROG}: error: FOLDER: expected completed runs, found none ({exc})", file=sys.stderr)
-        return 2
-    except ValueError as exc:
-        print(f"{PROG}: error: FOLDER: {exc}", file=sys.stderr)
-        return 2
+    except (FileNotFoundError, ValueError) as exc:  # a sweep folder's runs or its sweep.yaml
+        found = f"expected completed runs, found none ({exc})" if isinstance(exc, FileNotFoundError) else exc
+        return schema.cli_error(PROG, schema.ConfigError("FOLDER", str(found)))
     print(outputs.markdown.read_text(), end="")
     print(
         f"{PROG}: " + ", ".join(map(str, [outputs.png, outputs.markdown, outputs.csv, *outputs.thresholds]))

@@ -549,9 +549,6 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run sweeps of ordinary trainer runs (configs x envs x grids x seeds), one after "
         "another, in local worker processes or on Ray.",
         prog=PROG,
-        usage="python -m eqsb3.sweep --config FILE|NAME [FILE|NAME ...] [--backend local|ray] "
-        "[--address ADDR] [--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...] "
-        "[--dry-run] [--report-out DIR] [--force]",
         epilog="Shipped sweeps: compare_ball (EQ vs Q-learning vs DQN, 5 seeds), compare_classic, "
         "paper_ball, paper_goalie, screen_self_org. When every sweep has report.paper (paper_ball "
         "paper_goalie), the report at the end is the paper's (python -m eqsb3.report --paper).",
@@ -588,7 +585,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     done: list[SweepResult] = []
     try:  # SIGTERM (a scheduler, timeout) stops it like Ctrl-C
         with handling_sigint(signal.default_int_handler, signal.SIGTERM):
-            check_backend(args.backend, args.address, args.max_concurrent)
+            check_backend(args.backend, args.address, args.max_concurrent)  # before --dry-run too
             if args.name is not None and len(args.config) > 1:
                 raise ConfigError("--name", f"expected one --config with it, found {len(args.config)}")
             plans = [load_sweep(c, overrides=args.set, seeds=args.seed, name=args.name) for c in args.config]

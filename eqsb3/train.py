@@ -454,8 +454,6 @@ def build_parser() -> argparse.ArgumentParser:
     shipped = [n for n in sorted(packaged_configs()) if not n.startswith(("compare_", "paper_", "tune_"))]
     parser = argparse.ArgumentParser(
         prog=PROG,
-        usage="python -m eqsb3.train [--config FILE|NAME] [--seed N ...] [--set KEY=VALUE ...] "
-        "[--log-dir DIR] [--resume CHECKPOINT]",
         description="Train EQ, Q-learning or an SB3 baseline from a YAML config.",
         epilog=f"Shipped configs: {', '.join(shipped)} (ball_eq is the default).",
     )

@@ -32,7 +32,6 @@ from eqsb3.sweep import read_tool_config, resolve_config
 
 PROG = "eqsb3.tune"
 EXIT_ALL_FAILED, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
-TRIAL_FIELDS: tuple[str, ...] = ("trial", "status", "objective", "params", "per_seed", "run_dirs", "error")
 BACKENDS = ("ray", "local")
 TUNING = "for tuning"
 
@@ -97,7 +96,7 @@ class TunePlan:
 
 @dataclass
 class TuneResult:
-    """What a search left behind: the tune folder, one row per trial (:data:`TRIAL_FIELDS`), the
+    """What a search left behind: the tune folder, one row per trial (``tune_summary.json``'s ``trials``), the
     best row and ``best.yaml`` (``None`` when every trial failed), whether Ctrl-C stopped it."""
 
     tune_dir: Path
@@ -397,8 +396,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m eqsb3.tune``."""
     parser = argparse.ArgumentParser(
         prog=PROG,
-        usage="python -m eqsb3.tune --config FILE|NAME [--n-trials N] [--backend ray|local] [--address ADDR] "
-        "[--max-concurrent N] [--log-dir DIR] [--seed N ...] [--set KEY=VALUE ...]",
         description="Tune a training config's keys with Optuna's TPE on the paper's metric (Ray or local).",
         epilog="Shipped tune config: tune_eq_ball.",
     )
@@ -408,7 +405,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.n_trials is not None:
             schema.convert(args.n_trials, schema.PositiveInt, "--n-trials")
-        check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)
     except (ConfigError, KeyboardInterrupt) as exc:

@@ -26,9 +26,7 @@ from pathlib import Path
 import torch
 
 from eqsb3.backends import default_workers
-from eqsb3.config import from_dict
-from eqsb3.sweep import SweepPlan, run_sweep, sweep_from_dict
-from eqsb3.train import run
+from eqsb3.sweep import SweepPlan, run_cell, run_sweep, sweep_from_dict
 
 
 def make_plan(episodes: int, seeds: int) -> SweepPlan:
@@ -50,21 +48,20 @@ def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[st
     os.dup2(devnull, 1)  # this process's and its workers' stdout
     try:
         with contextlib.redirect_stdout(io.StringIO()):
-            if mode == "sequential":
+            if mode == "sequential":  # the sweep's own cell function, one after another
                 torch.set_num_threads(1)
-                done = [
-                    (c.key, run(from_dict(dict(c.config)), c.seed, log_dir / plan.name)) for c in plan.cells
-                ]
-                return {key: r.evaluations["greedy"].mean_steps_to_goal for key, r in done}
-            result = run_sweep(plan, log_dir, backend=mode, max_concurrent=workers, plot=False)  # type: ignore[arg-type]
+                where = str(log_dir / plan.name)
+                records = [run_cell(c.config, c.seed, where) | {"cell": c.key} for c in plan.cells]
+            else:
+                records = run_sweep(plan, log_dir, mode, max_concurrent=workers, plot=False).records  # type: ignore[arg-type]
     finally:
         sys.stdout.flush()
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)
-    if any(r["status"] != "completed" for r in result.records):
+    if any(r["status"] != "completed" for r in records):
         raise RuntimeError(f"{mode}: some cells did not complete")
-    return {r["cell"]: r["greedy_mean_steps_to_goal"] for r in result.records}
+    return {r["cell"]: r["greedy_mean_steps_to_goal"] for r in records}
 
 
 def spin(n: int) -> float:

@@ -19,14 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
 import eqsb3.basis_figure
 from eqsb3.config import check_config, load_config
-from eqsb3.report import emit, md_table
+from eqsb3.report import emit, md_table, pyplot
 from eqsb3.train import run
 from eqsb3.unification import UnificationCallback
 
@@ -58,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def counting_draw(*a: Any, **k: Any) -> Any:
         fig = draw(*a, **k)
-        open_after_draw.append(len(plt.get_fignums()))
+        open_after_draw.append(len(pyplot().get_fignums()))
         return fig
 
     eqsb3.basis_figure.plot_basis_allocation = counting_draw  # type: ignore[assignment]
@@ -84,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         ["merges, insertions", f"{uni.n_merges}, {uni.n_insertions}"],
         ["figures written to TensorBoard", f"{uni.n_figures}"],
         ["most figures open at once", f"{max(open_after_draw, default=0)}"],
-        ["figures open after the run", f"{len(plt.get_fignums())}"],
+        ["figures open after the run", f"{len(pyplot().get_fignums())}"],
         ["run wall time (s)", f"{wall:.1f}"],
         ["time drawing (s)", f"{uni.figure_seconds:.2f}"],
         ["share of the run spent drawing", f"{100 * uni.figure_seconds / wall:.1f}% (target < 5%)"],

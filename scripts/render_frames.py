@@ -9,11 +9,8 @@ import argparse
 from pathlib import Path
 
 import gymnasium as gym
-import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
+from eqsb3.report import pyplot
 from eqsb3_envs.scripted import Policy, ball_scripted_policy, goalie_scripted_policy
 
 
@@ -41,7 +38,7 @@ def main() -> None:
         run_episode(env, policy, args.seed, max(1, int(fraction * run_episode(env, policy, args.seed))))
         frame = env.render()
         env.close()
-        plt.imsave(args.out_dir / name, frame)
+        pyplot().imsave(args.out_dir / name, frame)
         print(f"{env_id}: {frame.shape} frame -> {args.out_dir / name}")  # type: ignore[union-attr]
 
 

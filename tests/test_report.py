@@ -101,6 +101,17 @@ def test_plot_writes_a_png_and_the_tables(log_dir: Path, tmp_path: Path) -> None
     assert high - 160.0 == pytest.approx(mean_ci([150.0, 170.0])[1])
 
 
+def test_the_curves_figure_keeps_its_title(
+    log_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import eqsb3.report as report
+
+    titles: list[str] = []
+    monkeypatch.setattr(report, "plot_panels", lambda panels, path, title: titles.append(title) or path)
+    report.plot_curves(find_runs(log_dir)[0], tmp_path / "c.png", title="my sweep")
+    assert titles == ["my sweep: mean over seeds, 95% confidence bands"]  # not a panel's heading
+
+
 def test_a_sweep_summary_decides_the_runs_and_lists_failures(log_dir: Path, tmp_path: Path) -> None:
     cells = [
         {
