@@ -1,8 +1,9 @@
 """Wall-clock speed-up of the sweep backends over running the same cells one after another.
 
 The same cells (8 by default: ball_eq and ball_qlearning, 4 seeds, 200 trials) run ``sequential``
-(:func:`eqsb3.train.run`, one torch thread), ``local`` and ``ray`` (:func:`eqsb3.sweep.run_sweep`;
-Ray timed with and without starting it), after a measure of what the machine allows right now.
+(:func:`eqsb3.sweep.run_cell`, one after another, one torch thread), ``local`` and ``ray``
+(:func:`eqsb3.sweep.run_sweep`; Ray timed with and without starting it), after a measure of what
+the machine allows right now.
 The final metrics of the three must be identical.
 
 Usage: ``python scripts/bench_sweep.py [--episodes 200] [--seeds 4] [--workers N] [--keep DIR]``
@@ -60,7 +61,8 @@ def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[st
         os.close(saved)
         os.close(devnull)
     if any(r["status"] != "completed" for r in records):
-        raise RuntimeError(f"{mode}: some cells did not complete")
+        failed = next(r for r in records if r["status"] != "completed")
+        raise RuntimeError(f"{mode}: some cells did not complete ({failed['cell']}: {failed.get('error')})")
     return {r["cell"]: r["greedy_mean_steps_to_goal"] for r in records}
 
 
