@@ -614,9 +614,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{PROG}: {len(written)} files -> {out}")
             return 0
         outputs = report_sweep(args.folders[0], args.out, rules=args.rule)
-    except (FileNotFoundError, ValueError) as exc:  # a sweep folder's runs or its sweep.yaml
-        found = f"expected completed runs, found none ({exc})" if isinstance(exc, FileNotFoundError) else exc
-        return schema.cli_error(PROG, schema.ConfigError("FOLDER", str(found)))
+    except FileNotFoundError as exc:  # no completed run in the folder
+        found = f"expected completed runs, found none ({exc})"
+        return schema.cli_error(PROG, schema.ConfigError("FOLDER", found))
+    except ValueError as exc:  # the arguments, or the folder's sweep.yaml
+        return schema.cli_error(PROG, schema.ConfigError("FOLDER", str(exc)))
     print(outputs.markdown.read_text(), end="")
     print(
         f"{PROG}: " + ", ".join(map(str, [outputs.png, outputs.markdown, outputs.csv, *outputs.thresholds]))

@@ -405,7 +405,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.n_trials is not None:
             schema.convert(args.n_trials, schema.PositiveInt, "--n-trials")
-        check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)  # as sweep's
+        check_backend(args.backend, args.address, args.max_concurrent, choices=BACKENDS)
         plan = load_tune(args.config, args.set, args.seed, args.n_trials, args.name)
         result = run_tune(plan, args.log_dir, args.backend, args.address, args.max_concurrent)
     except (ConfigError, KeyboardInterrupt) as exc:

@@ -60,9 +60,9 @@ def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[st
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)
-    if any(r["status"] != "completed" for r in records):
-        failed = next(r for r in records if r["status"] != "completed")
-        raise RuntimeError(f"{mode}: some cells did not complete ({failed['cell']}: {failed.get('error')})")
+    if failed := [r for r in records if r["status"] != "completed"]:
+        first = f"{failed[0]['cell']}: {failed[0].get('error')}"
+        raise RuntimeError(f"{mode}: {len(failed)} cells did not complete (the first: {first})")
     return {r["cell"]: r["greedy_mean_steps_to_goal"] for r in records}
 
 
