@@ -220,7 +220,8 @@ def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, 
         runs = f"{r['n_seeds']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
         cells = [r["group"], r["algo"], runs, fmt_ci(r, "trials", 0)]
         for rule in RULES:
-            cells += [fmt_ci(r, f"{rule}_mean_steps_to_goal"), fmt_ci(r, f"{rule}_success_rate", 0, 100)]
+            steps, success = f"{rule}_mean_steps_to_goal", f"{rule}_success_rate"  # intervals clipped
+            cells += [fmt_ci(r, steps, bounds=(0, math.inf)), fmt_ci(r, success, 0, 100, (0, 1))]
         body.append([*cells, fmt_ci(r, "n_basis"), fmt_ci(r, "wall_time_s")])
     header = [
         "group",
@@ -231,8 +232,8 @@ def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, 
     ]
     lines = md_table([*header, "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
     lines.append(
-        "Each run's final evaluation, mean [95% confidence interval] over the runs (Student's t); steps "
-        "to the goal count a failed episode as the time limit."
+        "Each run's final evaluation, mean [95% confidence interval] over the runs (Student's t, clipped "
+        "to the metric's range); steps to the goal count a failed episode as the time limit."
     )
     if failures:
         lines += ["", "Cells that did not complete:", ""]

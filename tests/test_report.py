@@ -11,7 +11,17 @@ import numpy as np
 import pytest
 
 from eqsb3.evaluation import CSV_FIELDS
-from eqsb3.report import eval_rows, find_runs, main, mean_ci, report_sweep, t975, training_curve
+from eqsb3.report import (
+    eval_rows,
+    find_runs,
+    main,
+    markdown_table,
+    mean_ci,
+    report_sweep,
+    stats_of,
+    t975,
+    training_curve,
+)
 
 # Steps to the goal per group, seed and evaluation point (after 10 and 20 trials).
 CURVES = {
@@ -99,6 +109,17 @@ def test_plot_writes_a_png_and_the_tables(log_dir: Path, tmp_path: Path) -> None
     assert float(rows["slow"]["greedy_mean_steps_to_goal"]) == 160.0
     high = float(rows["slow"]["greedy_mean_steps_to_goal_ci_high"])
     assert high - 160.0 == pytest.approx(mean_ci([150.0, 170.0])[1])
+
+
+def test_the_table_clips_intervals_to_the_metrics_range() -> None:
+    # two seeds: mean 0.2 +- 12.706 * 0.2828 / sqrt(2) = 0.2 +- 2.54 (success), 20 +- 254 (steps)
+    per_seed = [{"greedy_success_rate": s, "greedy_mean_steps_to_goal": 100 * s} for s in (0.0, 0.4)]
+    row = stats_of(per_seed, group="g", algo="eq", failed=0)
+    assert row["greedy_success_rate_ci_low"] < -2.3 and row["greedy_mean_steps_to_goal_ci_low"] < -230
+    for key in ("trials", "n_basis", "wall_time_s"):
+        row[key] = math.nan
+    cells = markdown_table([row]).splitlines()[2].split(" | ")
+    assert cells[4:6] == ["20.0 [0.0, 274.1]", "20 [0, 100]"]  # not [-234.1, ...] nor [-234, 274]
 
 
 def test_the_curves_figure_keeps_its_title(
