@@ -75,7 +75,8 @@ def test_default_config_is_ball_eq_with_the_papers_parameters() -> None:
     assert config.env.id == "eqsb3/BallChase-v0"
     assert config.algo.name == "eq"
     # the paper's gamma; alpha and T chosen by the self-organization screen (README, "Self-organization")
-    assert config.algo.kwargs == {"learning_rate": 0.75, "gamma": 0.99, "temperature": 0.01}
+    # alpha decays linearly to 0 over the 15k-step budget (screen_ball15-16), RL Zoo's lin_<x> string
+    assert config.algo.kwargs == {"learning_rate": "lin_1.25", "gamma": 0.99, "temperature": 0.01}
     assert config.algo.policy_kwargs["basis"] == "gaussian"
     assert config.algo.policy_kwargs["grid"] == [5, 2]  # a coarse start (the grid screen, README)
     uni = config.callbacks.unification
@@ -85,7 +86,7 @@ def test_default_config_is_ball_eq_with_the_papers_parameters() -> None:
     assert config.callbacks.growth.enabled is True
     assert config.algo.policy_kwargs["normalize_output"] is True
     assert config.algo.policy_kwargs["initial_value"] == 1.0
-    assert config.budget.n_episodes == 400
+    assert (config.budget.n_episodes, config.budget.n_timesteps) == (400, 15_000)
 
 
 def test_qlearning_is_eq_with_a_rectangular_basis_and_no_unification() -> None:
@@ -213,7 +214,8 @@ def test_ranges() -> None:
     assert error_of(load_config, "ball_eq", overrides=["env.n_envs=0"]).startswith(
         "env.n_envs: expected a positive"
     )
-    assert error_of(load_config, "ball_eq", overrides=["budget.n_episodes=null"]).startswith(
+    no_budget = ["budget.n_episodes=null", "budget.n_timesteps=null"]
+    assert error_of(load_config, "ball_eq", overrides=no_budget).startswith(
         "budget: expected n_timesteps or n_episodes"
     )
     assert error_of(load_config, "ball_eq", overrides=["seeds=[]"]).startswith("seeds: expected a non-empty")

@@ -360,7 +360,7 @@ class StopAtBasis(BaseCallback):
 
 def _ball_eq_settings() -> tuple[dict, dict, dict]:
     """EQ's, the policy's and the unification callback's arguments in the shipped ball_eq."""
-    from eqsb3.config import load_config
+    from eqsb3.config import algo_kwargs, load_config
 
     config = load_config("ball_eq")
     uni = {k: v for k, v in dataclasses.asdict(config.callbacks.unification).items() if v is not None}
@@ -369,7 +369,7 @@ def _ball_eq_settings() -> tuple[dict, dict, dict]:
     grow = {k: v for k, v in dataclasses.asdict(config.callbacks.growth).items() if v is not None}
     if grow.pop("enabled"):
         uni["growth"] = grow
-    return dict(config.algo.kwargs), dict(config.algo.policy_kwargs), uni
+    return algo_kwargs(config), dict(config.algo.policy_kwargs), uni  # lin_<x>: an SB3 schedule
 
 
 def _ball_eq_callback(uni: dict) -> UnificationCallback:

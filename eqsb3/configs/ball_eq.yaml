@@ -2,7 +2,8 @@
 # the paper's gamma and b and eq. 23 read as value-preserving, with what makes its greedy
 # policy and its Boltzmann rule work and its size found by the criterion, not a floor: the
 # normalized output, optimistic initial values, T = 0.01 (the scale of the normalized values'
-# action gaps), alpha = 0.75 (faster learning within 400 trials), a scale-free similarity (the
+# action gaps), alpha decaying linearly from 1.25 to 0 over a 15k-step budget (fast learning
+# first, then values that settle: the greedy policy stops zigzagging), a scale-free similarity (the
 # K-L term at a temperature tied to the value gaps, counted per episode, summed at beta = 0.05
 # and merged above th = 0.2) and growth where states are poorly covered.
 # No hand-placed centres: it starts from a coarse 5 x 2 grid (5 along the ball's image
@@ -21,7 +22,9 @@ algo:
   name: eq                      # eq | dqn | ppo | a2c | qrdqn | module:Class
   policy: RBFPolicy             # EQ's radial-basis-function network (eq. 3)
   kwargs:
-    learning_rate: 0.75         # alpha (eq. 10); the paper's 0.25 learns too slowly (results/self_org/screening.md)
+    learning_rate: lin_1.25     # alpha (eq. 10), 1.25 -> 0 over budget.n_timesteps (RL Zoo's lin_<x>;
+                                # normalized LMS is stable below 2); constant 0.75 leaves greedy
+                                # policies that zigzag (results/self_org/grid_screen/, screen_ball15-16)
     gamma: 0.99                 # discount (eq. 9)
     temperature: 0.01           # T of the Boltzmann rule (eq. 27), on the normalized values' scale
   policy_kwargs:
@@ -30,7 +33,8 @@ algo:
     normalize_output: true      # U = sum W B / sum B: no inflated values, a greedy policy that works
     initial_value: 1.0          # optimistic: the largest return a reward of 1 allows
 budget:
-  n_episodes: 400               # trials, the paper's unit (its Fig. 2 stops at 200)
+  n_timesteps: 15000            # env steps: the span of the alpha schedule (400 trials take ~15k)
+  n_episodes: 400               # trials, the paper's unit (its Fig. 2 stops at 200); whichever comes first
 seeds: [0]                      # one run per seed; override with --seed 0 1 2
 callbacks:
   unification:

@@ -12,6 +12,7 @@ configs:                        # label: the group's folder and its name in the 
     label: eq
     set:
       budget.n_episodes: 400
+      budget.n_timesteps: 15000                  # its own budget (the span of its alpha schedule)
       callbacks.evaluation.at_trials: [10, 20, 30, 40, 50, 100, 150, 200, 300, 400]
   - {config: ball_dqn, label: dqn}
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
