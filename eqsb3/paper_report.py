@@ -115,6 +115,7 @@ class PaperTables:
     scripted: dict[str, dict[str, float]]
     failures: list[dict[str, Any]]
     curves: list[dict[str, Any]] = field(default_factory=list)
+    final: list[dict[str, Any]] = field(default_factory=list)  # each run's last evaluation, by group and rule
     basis: list[dict[str, Any]] = field(default_factory=list)
     allocation: list[dict[str, Any]] = field(default_factory=list)
     robustness: list[dict[str, Any]] = field(default_factory=list)
@@ -169,12 +170,17 @@ class PaperTables:
         """The curves, basis counts, allocations and robustness rows (the CSVs)."""
         task, keys, limit = self.task, [g.key for g in self.groups], self.limit
         curves: dict[tuple[str, str, int], list[dict[str, float]]] = {}
+        final: dict[tuple[str, str], list[dict[str, float]]] = {}  # runs on a step budget end apart
         robust: dict[tuple[str, str, str], list[dict[str, float]]] = {}
         for g in self.groups:
             for run, basis in zip(g.runs, g.basis, strict=True):
+                last = {}
                 for r in run.evaluations():
                     m = task_metrics(task, r, limit) | {"n_basis": basis_at(basis, r["trials"], g.initial)}
                     curves.setdefault((g.key, r["rule"], r["trials"]), []).append(m)
+                    last[r["rule"]] = m | {"trials": r["trials"]}  # evaluations() is in trial order
+                for rule, m in last.items():
+                    final.setdefault((g.key, rule), []).append(m)
                 found = {
                     (r["condition"], r["rule"]): task_metrics(task, r, limit)
                     for r in read_csv(run.run_dir / "robustness.csv")
@@ -200,6 +206,11 @@ class PaperTables:
                     self.allocation.append(row)
         ordered = sorted(curves.items(), key=lambda item: (keys.index(item[0][0]), *item[0][1:]))
         self.curves = [stats_of(v, group=g, rule=r, trials=t) for (g, r, t), v in ordered]
+        self.final = [
+            stats_of(v, group=g, rule=r)
+            | {"trials_min": min(m["trials"] for m in v), "trials_max": max(m["trials"] for m in v)}
+            for (g, r), v in sorted(final.items(), key=lambda item: (keys.index(item[0][0]), item[0][1]))
+        ]
         self.robustness = [  # the groups in order, each as its robustness.csv
             stats_of(v, task=task.name, group=g, condition=c, rule=r, time_limit=limit)
             for (g, c, r), v in robust.items()
@@ -298,6 +309,12 @@ class PaperTables:
             for rule in RULES:
                 points = sorted({r["trials"] for r in self.curves if r["rule"] == rule})
                 body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
+                finals = cells(self.final, metric, scale, rule=rule)
+                for i, g in enumerate(groups):  # the trials the runs ended at, where they differ
+                    end = pick(self.final, group=g.key, rule=rule) or {}
+                    if end.get("trials_min") != end.get("trials_max"):
+                        finals[i] += f" ({end['trials_min']}-{end['trials_max']})"
+                body.append(["final", *finals])
                 lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *md_table(["trials", *names], body)]
         groups = [g for g in groups if g.initial is not None]
         paper = self.paper_basis
@@ -363,7 +380,8 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
     figures, robust, runs, scripted_rows, sweeps = [], [], [], [], []
     for folder, tables in zip(folders, read, strict=True):
         task, failures = tables.task, tables.failures
-        csvs |= {f"{task.name}_{name}": getattr(tables, name) for name in ("curves", "basis", "allocation")}
+        names = ("curves", "final", "basis", "allocation")
+        csvs |= {f"{task.name}_{name}": getattr(tables, name) for name in names}
         figures += tables.figures(out)
         lines += [*tables.markdown(), *([f"Cells that did not complete: {failures}", ""] if failures else [])]
         robust += tables.robustness

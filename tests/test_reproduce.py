@@ -27,7 +27,7 @@ CSVS = (
     "runs",
     "scripted",
     "robustness",
-    *(f"{t}_{k}" for t in ("ball", "goalie") for k in ("curves", "basis")),
+    *(f"{t}_{k}" for t in ("ball", "goalie") for k in ("curves", "final", "basis")),
 )
 PNGS = ("ball_curves", "ball_basis", "ball_allocation", "goalie_curves", "goalie_basis", "robustness")
 PNGS += ("goalie_allocation", "goalie_allocation_seeds")
@@ -171,7 +171,17 @@ def test_one_command_runs_both_sweeps_and_writes_the_report(tmp_path: Path) -> N
     assert {r["rule"] for r in robust} == {"greedy", "stochastic"}
     scripted = read_csv(out / "scripted.csv")
     assert {r["condition"] for r in scripted if r["task"] == "ball"} == expected
+    # "final": each run's last evaluation (runs on a step budget end at different trials), by hand
+    # from the runs' own evaluations.csv
+    final = {(r["group"], r["rule"]): r for r in read_csv(out / "ball_final.csv")}
+    assert len(final) == 8 and {r["trials_max"] for r in final.values()} == {"4"}
+    for (group, rule), row in final.items():
+        lasts = []
+        for path in sorted((out / "runs" / "paper_ball" / group).glob("*/evaluations.csv")):
+            lasts.append(float([r for r in read_csv(path) if r["rule"] == rule][-1]["mean_steps_to_goal"]))
+        assert len(lasts) == 2 and float(row["steps"]) == pytest.approx(sum(lasts) / 2), (group, rule)
     tables = (out / "tables.md").read_text()
+    assert tables.count("\n| final | ") == 10  # under every table: (2 ball + 3 goalie metrics) x 2 rules
     for text in ("## Ball task (section 3)", "## Goalie task (section 4)", "Robustness", "paper", "greedy"):
         assert text in tables
 
