@@ -173,11 +173,13 @@ class PaperTables:
         final: dict[tuple[str, str], list[dict[str, float]]] = {}  # runs on a step budget end apart
         robust: dict[tuple[str, str, str], list[dict[str, float]]] = {}
         for g in self.groups:
+            points = g.config.callbacks.evaluation.at_trials  # a run's end off them: in final only
             for run, basis in zip(g.runs, g.basis, strict=True):
                 last = {}
                 for r in run.evaluations():
                     m = task_metrics(task, r, limit) | {"n_basis": basis_at(basis, r["trials"], g.initial)}
-                    curves.setdefault((g.key, r["rule"], r["trials"]), []).append(m)
+                    if not points or r["trials"] in points:
+                        curves.setdefault((g.key, r["rule"], r["trials"]), []).append(m)
                     last[r["rule"]] = m | {"trials": r["trials"]}  # evaluations() is in trial order
                 for rule, m in last.items():
                     final.setdefault((g.key, rule), []).append(m)
@@ -302,8 +304,13 @@ class PaperTables:
         names = [g.label for g in groups]
 
         def cells(rows: list[dict[str, Any]], metric: str, scale: float, **where: Any) -> list[str]:
-            bounds = metric_range(metric, limit)
-            return [fmt_ci(pick(rows, group=g.key, **where), metric, 1, scale, bounds) for g in groups]
+            """A cell per group, with its number of seeds where some runs ended before this point."""
+            bounds, out = metric_range(metric, limit), []
+            for g in groups:
+                row = pick(rows, group=g.key, **where)
+                n = f" (n={row['n_seeds']})" if row is not None and row["n_seeds"] < len(g.runs) else ""
+                out.append(fmt_ci(row, metric, 1, scale, bounds) + n)
+            return out
 
         for metric, label, scale in task.metrics:
             for rule in RULES:

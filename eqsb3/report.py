@@ -232,8 +232,8 @@ def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, 
     ]
     lines = md_table([*header, "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
     lines.append(
-        "Each run's final evaluation, mean [95% confidence interval] over the runs (Student's t, clipped "
-        "to the metric's range); steps to the goal count a failed episode as the time limit."
+        "Each run's final evaluation, mean [95% confidence interval] over the runs (Student's t; success "
+        "clipped to [0, 100] %, steps to >= 0); steps to the goal count a failed episode as the time limit."
     )
     if failures:
         lines += ["", "Cells that did not complete:", ""]

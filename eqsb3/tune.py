@@ -219,6 +219,9 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
         message = f"expected one of callbacks.evaluation.rules {ev.rules}, found {spec.objective.rule!r}"
         raise ConfigError("objective.rule", message)
     after = spec.objective.after_trials if spec.objective.after_trials is not None else budget
+    if spec.objective.after_trials is None and config.budget.n_timesteps is not None and budget is not None:
+        message = "expected a number of trials (budget.n_timesteps may end a run before budget.n_episodes)"
+        raise ConfigError("objective.after_trials", f"{message}, found null")
     if after is None or after < 1:
         message = f"expected a positive integer (budget.n_episodes is null), found {after}"
         raise ConfigError("objective.after_trials", message)

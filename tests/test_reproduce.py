@@ -191,3 +191,20 @@ def test_one_command_runs_both_sweeps_and_writes_the_report(tmp_path: Path) -> N
     summary = json.loads((out / "runs" / "paper_ball" / "sweep_summary.json").read_text())
     assert {c["skipped"] for c in summary["cells"]} == {True}
     assert read_csv(out / "ball_curves.csv") == curves
+
+
+def test_the_final_row_names_the_trials_where_the_runs_ended_apart() -> None:
+    from eqsb3.paper_report import PaperGroup, PaperTables
+    from eqsb3.report import PaperTask, stats_of
+
+    task = PaperTask(name="t", title="T", metrics=[["steps", "mean steps", 1.0]])
+    groups = [PaperGroup(key, runs=[None, None], config=None, label=key) for key in ("a", "b")]
+    tables = PaperTables(task, groups, 200, [], {}, [])
+    # group a's two runs stopped on a step budget after 384 and 400 trials, b's both after 200
+    for key, ends in (("a", [(384, 28.0), (400, 24.0)]), ("b", [(200, 50.0), (200, 70.0)])):
+        for rule in ("greedy", "stochastic"):
+            span = {"trials_min": min(t for t, _ in ends), "trials_max": max(t for t, _ in ends)}
+            tables.final.append(stats_of([{"steps": s} for _, s in ends], group=key, rule=rule) | span)
+    finals = [line for line in tables.markdown() if line.startswith("| final |")]
+    # by hand: 26 +- 12.706 x 2 (a); 60 +- 12.706 x 10, clipped to [0, 200] (b)
+    assert finals == ["| final | 26.0 [0.6, 51.4] (384-400) | 60.0 [0.0, 187.1] |"] * 2

@@ -376,7 +376,7 @@ def test_the_self_organization_screen_and_the_mountaincar_pair() -> None:
     screen = load_sweep("screen_self_org")
     groups = {c.group: c for c in screen.cells}
     assert len(groups) == 15 and len(screen.cells) == 75  # the variants of the screen, 5 seeds each
-    for cell in screen.cells:  # evaluated after the last trial, whatever the config's budget
+    for cell in screen.cells:  # evaluated after the last trial (or at the end of a step budget)
         ev, budget = cell.config["callbacks"]["evaluation"], cell.config["budget"]["n_episodes"]
         assert budget in ev["at_trials"] and budget == (300 if cell.group.startswith("goalie") else 400)
     off = groups["ball_no_unification"].config["callbacks"]

@@ -151,6 +151,11 @@ def write_tune(tmp_path: Path, **changes: Any) -> str:
             "one of",
         ),
         ({"objective": {"after_trials": 3}}, "objective.after_trials", "evaluation point"),
+        (  # ball_eq stops at 400 trials or 15k steps: "after its last trial" has no fixed count
+            {"objective": {"after_trials": None, "rule": "greedy"}},
+            "objective.after_trials",
+            "budget.n_timesteps may end a run before budget.n_episodes",
+        ),
         ({"config": "no_such_config"}, "config", "shipped config name"),
         ({"n_trials": 0}, "n_trials", "positive"),
         ({"sampler": {"n_startup_trials": -1}}, "sampler.n_startup_trials", "expected an integer >= 0"),

@@ -24,7 +24,8 @@ algo:
   kwargs:
     learning_rate: lin_1.25     # alpha (eq. 10), 1.25 -> 0 over budget.n_timesteps (RL Zoo's lin_<x>;
                                 # normalized LMS is stable below 2); constant 0.75 leaves greedy
-                                # policies that zigzag (results/self_org/grid_screen/, screen_ball15-16)
+                                # policies that zigzag (results/self_org/grid_screen/, screen_ball15-16).
+                                # A shorter trial budget needs a shorter n_timesteps with it
     gamma: 0.99                 # discount (eq. 9)
     temperature: 0.01           # T of the Boltzmann rule (eq. 27), on the normalized values' scale
   policy_kwargs:

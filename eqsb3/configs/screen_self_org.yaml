@@ -1,6 +1,7 @@
 # The screen behind the self-organization readings (README, "Self-organization"): variants of
 # the shipped ball_eq and goalie_eq, each the shipped config plus `set:` overrides, 5 seeds,
-# evaluated after the last trial (ball_eq's 400, goalie_eq's 300: an evaluation changes nothing
+# evaluated after the last trial (ball_eq's 400, or its last evaluation when its 15k steps end
+# first; goalie_eq's 300: an evaluation changes nothing
 # in training) on 100 fixed placements (evaluation seed 12345) by both rules. A screen, not a
 # confirmation: results/paper/ has the shipped configs' 10 seeds. It replaces
 # scripts/screen_self_org.py (results/self_org/screening.md, written by it at 31ab788):
