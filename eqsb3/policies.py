@@ -349,8 +349,8 @@ class RBFPolicy(BasePolicy):
             if total1 > 1e-250:
                 return b1, b1 / total1  # eq. 10
             return b1, bf.normalized_gaussian_activations(-2.0 * z1)  # eq. 10
-        rows = max(1, CHUNK_ELEMENTS // max(self.mu_np.size, 1))  # the (B, N, d) temporaries below
-        if x.shape[0] > rows:  # a large batch (a figure's mesh): in chunks of rows
+        if x.shape[0] * self.mu_np.size > CHUNK_ELEMENTS:  # a large batch (a figure's mesh): in chunks
+            rows = max(1, CHUNK_ELEMENTS // self.mu_np.size)  # of the (B, N, d) temporaries below
             parts = [self.features(x[i : i + rows]) for i in range(0, x.shape[0], rows)]
             return np.concatenate([b for b, _ in parts]), np.concatenate([phi for _, phi in parts])
         if self.basis == "rectangular":
