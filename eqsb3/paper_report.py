@@ -245,7 +245,8 @@ class PaperTables:
                 series = [self.series(g, metric, scale, rule=rule) for g in self.groups]
                 xlabel = "trials (training episodes)"
                 panels.append(Panel(RULE_TITLES[rule], xlabel, ylabel, series, refs, ylim))
-        n = max((r["n_seeds"] for r in self.curves), default=0)
+        counts = [r["n_seeds"] for r in self.curves] or [0]  # fewer where runs ended before a point
+        n = f"{max(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
         title = f"{task.title}: mean over {n} seeds, 95% t-bands (clipped to the metric's range)"
         written = [plot_panels(panels, out / f"{task.name}_curves.png", title, 2)]
         series = [self.series(g, "n_basis", 1.0) for g in self.groups if g.initial is not None]
