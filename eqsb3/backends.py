@@ -22,6 +22,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import torch
+
 from eqsb3 import schema
 from eqsb3.io import handling_sigint
 from eqsb3.schema import ConfigError
@@ -66,10 +68,7 @@ def init_worker() -> None:
     if hasattr(os, "setpgid"):
         with contextlib.suppress(OSError):
             os.setpgid(0, 0)
-    with contextlib.suppress(ImportError):
-        import torch
-
-        torch.set_num_threads(1)
+    torch.set_num_threads(1)
 
 
 def default_workers() -> int:
@@ -241,9 +240,8 @@ def run_jobs(
     backend: str,
     address: str | None,
     max_concurrent: int | None,
-    n_jobs: int,
 ) -> bool:
-    """Run jobs on a backend (``ray`` or ``local``, at most ``n_jobs`` local workers); whether Ctrl-C came."""
+    """Run jobs on a backend (``ray`` or ``local``); whether Ctrl-C came."""
     if backend == "ray":
         return run_ray(jobs, on_done, address, max_concurrent)
-    return run_local(jobs, on_done, min(max_concurrent or default_workers(), n_jobs))
+    return run_local(jobs, on_done, max_concurrent)

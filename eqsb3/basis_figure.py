@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -12,12 +11,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import PatchCollection
 from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Patch
 
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
-    from eqsb3.policies import RBFPolicy
+from eqsb3.policies import RBFPolicy
 
 _GRID = 121  # resolution of the greedy-action map (points per axis) ...
 _MAP_EVALUATIONS = 4_000_000  # ... fewer when points x functions exceed this (hundreds of functions)

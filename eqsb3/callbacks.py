@@ -17,6 +17,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common import callbacks as sb3_callbacks
 from stable_baselines3.common.callbacks import (
     BaseCallback,
     CheckpointCallback,
@@ -84,14 +85,13 @@ class RunCheckpointCallback(TrialCounterMixin, CheckpointCallback):
         save_freq: int,
         save_path: str,
         n_envs: int = 1,
-        name_prefix: str = "model",
         unification: BaseCallback | None = None,
         initial_trials: int = 0,
         save_replay_buffer: bool = False,
         verbose: int = 0,
     ) -> None:
         every = max(save_freq // n_envs, 1)
-        super().__init__(every, save_path, name_prefix, save_replay_buffer, verbose=verbose)
+        super().__init__(every, save_path, "model", save_replay_buffer, verbose=verbose)
         self.unification = unification
         self.n_trials = initial_trials
         self.due = False
@@ -149,8 +149,6 @@ class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):
         self.n_trials = initial_trials
 
     def _on_training_start(self) -> None:
-        from stable_baselines3.common import callbacks as sb3_callbacks
-
         self.pbar = sb3_callbacks.tqdm(total=self.total_trials - self.n_trials, unit="trial")
 
     def _on_step(self) -> bool:
@@ -232,16 +230,16 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
             self.num_timesteps = self.model.num_timesteps
             self.evaluate_now()
 
-    def evaluate_now(self) -> dict[str, EvaluationResult]:
-        """Evaluate now by every rule, log the ``eval/*`` tags, append to the CSV; results by rule."""
+    def evaluate_now(self) -> None:
+        """Evaluate now by every rule, log the ``eval/*`` tags, add the rows to the CSV."""
         if self.model.get_vec_normalize_env() is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
         started = time.perf_counter()
         episodes, seed = self.n_eval_episodes, self.seed
         results = {r: evaluate(self.model, self.eval_env, episodes, r, seed) for r in self.rules}  # type: ignore[arg-type]
-        rows = [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
+        self.history += [result.row(self.n_trials, self.num_timesteps) for result in results.values()]
         if self.csv_path is not None:
-            write_csv(self.csv_path, rows, CSV_FIELDS, append=True)
+            write_csv(self.csv_path, self.history, CSV_FIELDS)
         for rule, result in results.items():
             suffix = "" if rule == self.primary else f"_{rule}"  # the greedy rule's tags bare
             self.logger.record(f"eval/mean_steps_to_goal{suffix}", result.mean_steps_to_goal)
@@ -257,13 +255,11 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         self.logger.record("time/eval_time_s", round(self.eval_time_s, 3), exclude="tensorboard")
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(self.num_timesteps)
-        primary = results[self.primary]
+        primary = results[self.primary]  # EvalCallback's attributes
         self.last_mean_reward = primary.mean_reward
         self.best_mean_reward = max(self.best_mean_reward, primary.mean_reward)
         self.last_eval_timesteps = self.num_timesteps
         self.last_results = results
-        self.history.extend(rows)
-        return results
 
 
 class RobustnessCallback(BaseCallback):

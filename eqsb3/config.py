@@ -18,10 +18,16 @@ import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, ClassVar, Literal
 
+import gymnasium as gym
+from gymnasium.envs.registration import registry
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.utils import LinearSchedule
+from stable_baselines3.common.vec_env import VecNormalize
+
+from eqsb3.eq import EQ
 from eqsb3.schema import (
-    UNKNOWN_KEY_HINTS,
     ConfigError,
     NonNegativeInt,
     PositiveInt,
@@ -35,9 +41,6 @@ from eqsb3.schema import (
     read_yaml,
     suggest,
 )
-
-if TYPE_CHECKING:
-    from stable_baselines3.common.base_class import BaseAlgorithm
 
 # Short names of the algorithms the trainer knows; anything else is "module:Class".
 ALGORITHMS: dict[str, str] = {
@@ -86,6 +89,8 @@ class AlgoConfig:
     kwargs: dict[str, Any] = field(default_factory=dict)  #: the constructor's (also RL Zoo's "lin_<x>")
     policy_kwargs: dict[str, Any] = field(default_factory=dict)  #: the policy's constructor kwargs
     device: str = "cpu"  #: torch device (the policies are tiny: cpu is the fast choice)
+    #: extra text of :func:`~eqsb3.schema.build` for an unknown key (``{key}`` is the key): where it belongs
+    unknown_key_hint: ClassVar[str] = " (arguments of the algorithm go under algo.kwargs.{key})"
 
 
 @dataclass
@@ -187,9 +192,6 @@ class Config:
     logging: LoggingConfig = field(default_factory=LoggingConfig)
 
 
-UNKNOWN_KEY_HINTS[AlgoConfig] = " (arguments of the algorithm go under algo.kwargs.{key})"
-
-
 def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
     """Build a config from plain data (as ``dataclasses.asdict`` of one, which :func:`dump_config` writes)
     and check its structure and ranges (raises :class:`ConfigError` on an unknown key, a wrong type or a
@@ -221,8 +223,6 @@ def _check_values(config: Config) -> None:
 def packaged_configs() -> dict[str, Path]:
     """The configs shipped inside the package (``eqsb3/configs/*.yaml``; ``configs/`` links to them)."""
     root = importlib.resources.files("eqsb3") / "configs"
-    if not root.is_dir():
-        return {}
     return {Path(p.name).stem: Path(str(p)) for p in root.iterdir() if p.name.endswith((".yaml", ".yml"))}
 
 
@@ -319,21 +319,19 @@ def run_config_of(resume: str) -> Path:
 def resolve_algorithm(name: str) -> type[BaseAlgorithm]:
     """The algorithm class of ``algo.name``
     (raises :class:`ConfigError` when it is unknown, not installed or not an SB3 algorithm)."""
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
     if name not in ALGORITHMS and ":" not in name:
         hint = suggest(name.lower(), list(ALGORITHMS))
         raise ConfigError(
             "algo.name", f"expected one of {', '.join(ALGORITHMS)} or module:Class{hint}, found {name!r}"
         )
     target = ALGORITHMS.get(name, name)
-    cls = _import_object(target, "algo.name")
+    cls = import_object(target, "algo.name")
     if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
         raise ConfigError("algo.name", f"expected an SB3 algorithm class (a BaseAlgorithm), found {target!r}")
     return cls
 
 
-def _import_object(target: str, key: str) -> Any:
+def import_object(target: str, key: str) -> Any:
     """Import ``module:attribute``, turning failures into one-line :class:`ConfigError`."""
     module_name, _, attr = target.partition(":")
     if not module_name or not attr:
@@ -358,7 +356,7 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
     if name in aliases:
         return aliases[name]
     if ":" in name:
-        return _import_object(name, "algo.policy")
+        return import_object(name, "algo.policy")
     expected = (
         f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class{suggest(name, list(aliases))}"
     )
@@ -377,8 +375,6 @@ def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
 def algo_kwargs(config: Config) -> dict[str, Any]:
     """A copy of ``algo.kwargs`` with RL Zoo's ``lin_<x>`` schedule strings as SB3 schedules
     from x down to 0 (raises :class:`ConfigError` on ``lin_`` without a number)."""
-    from stable_baselines3.common.utils import LinearSchedule
-
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
         if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
@@ -409,9 +405,7 @@ def _check_kwargs(key: str, cls: type, kwargs: dict[str, Any], skip: Sequence[st
 
 #: constructor annotations (evaluated, or strings under ``from __future__ import annotations``)
 #: whose values :func:`check_config` checks with :func:`~eqsb3.schema.convert`
-SCALAR_TYPES: dict[Any, type] = {t: t for t in (int, float, bool, str)} | {
-    t.__name__: t for t in (int, float, bool, str)
-}
+SCALAR_TYPES: dict[Any, type] = {k: t for t in (int, float, bool, str) for k in (t, t.__name__)}
 
 
 def check_config(config: Config) -> Config:
@@ -421,13 +415,6 @@ def check_config(config: Config) -> Config:
     robustness condition), the algorithm and its policy, their kwargs against the constructors'
     signatures, unification and growth with EQ's Gaussians only. Returns the same config.
     """
-    import gymnasium as gym
-    from gymnasium.envs.registration import registry
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    import eqsb3  # noqa: F401  (registers eqsb3/BallChase-v0 and eqsb3/Goalie-v0)
-    from eqsb3.eq import EQ
-
     env_id = config.env.id
     module_name, sep, bare_id = env_id.rpartition(":")
     if sep:

@@ -79,10 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--run", required=True, help="a run folder written by python -m eqsb3.train")
     parser.add_argument("--model", help="the model file (default: <run>/model.zip; a checkpoint works too)")
     parser.add_argument("--episodes", type=int, default=5, help="episodes to run (default: 5)")
-    rule = parser.add_mutually_exclusive_group()
-    rule.add_argument("--deterministic", action="store_true", default=True, help="greedy actions (default)")
-    help_stochastic = "the algorithm's stochastic rule (EQ: Boltzmann, eq. 27), seeded"
-    rule.add_argument("--stochastic", dest="deterministic", action="store_false", help=help_stochastic)
+    help_stochastic = "the algorithm's stochastic rule (EQ: Boltzmann, eq. 27), seeded (default: greedy)"
+    parser.add_argument("--stochastic", action="store_true", help=help_stochastic)
     parser.add_argument("--seed", type=int, default=0, help="seed of the placements and draws (default: 0)")
     parser.add_argument("--video", metavar="FILE", help="record the episodes to a .gif or .mp4 file")
     parser.add_argument("--fps", type=int, default=10, help="video frames per second (default: 10)")
@@ -104,8 +102,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not model_path.is_file():
             raise ConfigError("--model", f"expected a model .zip, found no file {str(model_path)!r}")
         algo_cls = resolve_algorithm(config.algo.name)
-        import eqsb3  # noqa: F401  (registers the paper's envs)
-
         try:
             extra = {"allow_pickle": True} if args.allow_pickle and issubclass(algo_cls, EQ) else {}
             model = algo_cls.load(model_path, device=config.algo.device, **extra)
@@ -120,7 +116,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             env.training = env.norm_reward = False
     except ConfigError as exc:
         return cli_error(PROG, exc)
-    rule = "greedy" if args.deterministic else "stochastic"
+    rule = "stochastic" if args.stochastic else "greedy"
     try:
         result = evaluate(model, env, n_episodes=args.episodes, rule=rule, seed=args.seed)
         # every reset and step (make_vec_env renders rgb_array), but the last reset's: an unplayed episode

@@ -30,7 +30,7 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env import VecEnv
 
 from eqsb3.io import read_csv
 
@@ -119,11 +119,7 @@ class FunctionPolicy:
 
 def time_limit_of(env: VecEnv) -> int | None:
     """The time limit (``spec.max_episode_steps``) of a vectorized env's first copy."""
-    try:
-        spec = env.get_attr("spec", indices=0)[0]
-    except (AttributeError, IndexError):
-        return None
-    return getattr(spec, "max_episode_steps", None)
+    return getattr(env.get_attr("spec", indices=0)[0], "max_episode_steps", None)
 
 
 @contextmanager
@@ -157,18 +153,15 @@ def seeded_rngs(seed: int, model: Any = None) -> Iterator[None]:
 
 def evaluate(
     model: BaseAlgorithm | Any,
-    env: VecEnv | gym.Env,
+    env: VecEnv,
     n_episodes: int = 100,
     rule: Rule = "greedy",
     seed: int | None = 0,
 ) -> EvaluationResult:
     """Evaluate anything with SB3's ``predict`` by the paper's protocol (the module docstring) in a
-    Monitor-wrapped env (SB3's ``make_vec_env``; a ``gym.Env`` goes into a :class:`DummyVecEnv`);
-    ``seed`` reseeds the env (placements) and the draws, None continues their streams."""
+    Monitor-wrapped VecEnv (``make_vec_env``); ``seed`` reseeds the env and the draws, None continues them."""
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
-    if not isinstance(env, VecEnv):
-        env = DummyVecEnv([lambda: env])  # type: ignore[list-item, return-value]
     flags: list[Any] = []  # info["is_success"] at each episode's end
 
     def on_step(locals_: dict[str, Any], _globals: dict[str, Any]) -> None:

@@ -35,29 +35,19 @@ def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
 
 
 def csv_value(value: Any) -> Any:
-    """A cell of a CSV: ``None`` and NaN are empty, paths are strings, other values as they are."""
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return ""
-    return str(value) if isinstance(value, Path) else value
+    """A cell of a CSV: NaN is empty (the csv module writes ``None`` as empty, anything else with ``str``)."""
+    return "" if isinstance(value, float) and math.isnan(value) else value
 
 
-def write_csv(
-    path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None, append: bool = False
-) -> None:
-    """The one CSV writer: a whole table written atomically, or rows appended to a growing log."""
+def write_csv(path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> None:
+    """The one CSV writer: a whole table, written atomically (a growing log: all its rows each time)."""
     if fields is None:
         fields = list(dict.fromkeys(k for row in rows for k in row))
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
     writer.writerows({k: csv_value(row.get(k)) for k in fields} for row in rows)
-    text = buffer.getvalue()
-    if not append:
-        write_text_atomic(path, text)
-        return
-    new = not path.exists() or path.stat().st_size == 0
-    with open(path, "a", encoding="utf-8") as fh:
-        fh.write(text if new else text.split("\n", 1)[1])
+    write_text_atomic(path, buffer.getvalue())
 
 
 def read_csv(path: Path) -> list[dict[str, str]]:

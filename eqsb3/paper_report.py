@@ -9,7 +9,6 @@ the basis-count table against the paper's Fig. 2, the allocation figures, the ro
 
 from __future__ import annotations
 
-import importlib
 import itertools
 import math
 import os
@@ -18,11 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+from eqsb3.config import import_object, load_config, resolve_algorithm
 from eqsb3.evaluation import RULES, FunctionPolicy, evaluate_conditions
 from eqsb3.io import read_csv, write_csv, write_json_atomic, write_text_atomic
-from eqsb3.policies import DEFAULT_CELLS_PER_AXIS
 from eqsb3.report import (
     RULE_TITLES,
     Panel,
@@ -129,10 +129,6 @@ class PaperTables:
         :raises FileNotFoundError: when it has no completed run
         :raises ValueError: when its sweep config has no ``report.paper``
         """
-        import gymnasium as gym
-
-        from eqsb3.config import load_config, resolve_algorithm
-
         runs, failures = find_runs(folder)
         if not runs:
             raise FileNotFoundError(f"no completed run folder under {folder}")
@@ -148,16 +144,15 @@ class PaperTables:
             if g.config.algo.name == "eq":
                 algo, kw = resolve_algorithm("eq"), g.config.algo.policy_kwargs
                 g.policies = [algo.load(run.run_dir / "model.zip", device="cpu").policy for run in g.runs]
-                grid = kw.get("grid") or [DEFAULT_CELLS_PER_AXIS] * len(g.policies[0].mu_np[0])
-                g.initial = len(kw["centers"]) if kw.get("centers") is not None else int(np.prod(grid))
+                p = g.policies[0]  # the count before training: the same policy built afresh
+                g.initial = type(p)(p.observation_space, p.action_space, **kw).n_basis
         kwargs, ev = groups[0].config.env.kwargs, groups[0].config.callbacks.evaluation
         env = gym.make(env_id, **kwargs)
         limit, actions = int(env.spec.max_episode_steps), list(env.metadata["action_names"])  # type: ignore[union-attr]
         env.close()
         if unknown := sorted(set(task.sides) - set(actions)):
             raise ValueError(f"report.paper.sides: expected actions of {env_id} {actions}, found {unknown}")
-        module, name = task.scripted.split(":")
-        policy = FunctionPolicy(getattr(importlib.import_module(module), name))
+        policy = FunctionPolicy(import_object(task.scripted, "report.paper.scripted"))
         protocol = (ev.conditions, ev.n_episodes, ["greedy"], ev.seed, ev.n_envs)
         rows = evaluate_conditions(policy, env_id, kwargs, *protocol)
         measured = {r["condition"]: task_metrics(task, r, limit) for r in rows}

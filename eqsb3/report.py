@@ -29,6 +29,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import stable_baselines3
+import torch
 
 from eqsb3 import schema
 from eqsb3.evaluation import RULES, read_evaluations
@@ -265,15 +267,12 @@ class Panel:
     ylabel: str
     series: list[Series]
     refs: list[tuple[float, str, str]] = field(default_factory=list)
-    ylim: tuple[float | None, float | None] | None = None  # (None, None): no clipping, automatic
+    ylim: tuple[float, float] | None = None
 
 
 def pyplot() -> Any:
-    """``matplotlib.pyplot`` on the file-only Agg backend."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """``matplotlib.pyplot`` on the file-only Agg backend (:mod:`eqsb3.basis_figure` selects it)."""
+    from eqsb3.basis_figure import plt
 
     return plt
 
@@ -288,7 +287,6 @@ def plot_panels(panels: Sequence[Panel], path: Path, title: str, ncols: int | No
     for ax, panel in zip(axes.flat, panels, strict=False):
         means = [float(np.nanmax(s.mean)) for s in panel.series if len(s.x) and not np.isnan(s.mean).all()]
         bottom, top = panel.ylim or (0.0, max(means, default=1.0))
-        bottom, top = -np.inf if bottom is None else bottom, np.inf if top is None else top
         for s in panel.series:
             (line,) = ax.plot(s.x, s.mean, marker=s.marker, ms=3.5, lw=1.6, color=s.color, label=s.label)
             low, high = np.clip(s.mean - s.half, bottom, top), np.clip(s.mean + s.half, bottom, top)
@@ -566,9 +564,6 @@ def git_state(where: Path | None = None) -> tuple[str, bool]:
 
 def manifest(command: str, started: float, **extra: Any) -> dict[str, Any]:
     """What a results page was made from: the command, commit, clean or not, versions, time."""
-    import stable_baselines3
-    import torch
-
     commit, dirty = git_state()
     versions = {"python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__}
     return {

@@ -27,8 +27,6 @@ EXIT_CONFIG_ERROR, EXIT_INTERRUPTED = 2, 130  # of every command-line tool
 NEWLINE_END = "\n..."  # what yaml.safe_dump adds after a plain scalar
 #: An integer of at least 1 / at least 0, as a type hint of a schema field (:func:`convert` checks it).
 PositiveInt, NonNegativeInt = Annotated[int, 1], Annotated[int, 0]
-#: Extra text for an unknown key of a given dataclass (``{key}`` is the key), e.g. where it belongs.
-UNKNOWN_KEY_HINTS: dict[type, str] = {}
 
 
 class ConfigError(ValueError):
@@ -153,8 +151,6 @@ def convert(value: Any, tp: Any, key: str) -> Any:
         return value
     if tp is int and isinstance(value, int) and not isinstance(value, bool):
         return value
-    if tp not in (bool, int, float, str):  # pragma: no cover - the schemas use only the types above
-        raise TypeError(f"unsupported type hint {tp!r} for {key}")
     raise ConfigError(key, expected)
 
 
@@ -169,7 +165,7 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
     for key, value in data.items():
         dotted = f"{prefix}.{key}" if prefix else str(key)
         if key not in names:
-            hint = suggest(str(key), names) or UNKNOWN_KEY_HINTS.get(cls, "").format(key=key)
+            hint = suggest(str(key), names) or getattr(cls, "unknown_key_hint", "").format(key=key)
             raise ConfigError(dotted, f"unknown key{hint}; expected one of {', '.join(names)}")
         kwargs[key] = convert(value, hints[key], dotted)
     return cls(**kwargs)

@@ -48,6 +48,7 @@ from eqsb3.io import handling_sigint, write_csv, write_json_atomic, write_text_a
 from eqsb3.paper_report import report_paper
 from eqsb3.report import ReportConfig, final_metrics, git_state, manifest, read_json, report_after
 from eqsb3.schema import ConfigError, cli_error
+from eqsb3.train import run
 
 PROG = "eqsb3.sweep"
 EXIT_FAILED_CELLS, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
@@ -174,7 +175,6 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
             raise ConfigError(f"configs[{i}].config", "expected a config name or path, found none")
         if entry.label is not None:  # a group folder's name, or its first part
             schema.check_folder_name(f"configs[{i}].label", entry.label)
-        mapping_overrides(entry.set, f"configs[{i}].set")
         check_grid(entry.grid, f"configs[{i}].grid")
     schema.check_seeds("seeds", spec.seeds)
     if spec.envs is not None and not spec.envs:
@@ -185,10 +185,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
         if env.label is not None:
             schema.check_folder_name(f"envs[{i}].label", env.label)
         mapping_overrides({f"env.kwargs.{k}": v for k, v in env.kwargs.items()}, f"envs[{i}]")
-    mapping_overrides(spec.set, "set")
     check_grid(spec.grid, "grid")
-    for text in spec.overrides:
-        schema.parse_override(text)
     return spec
 
 
@@ -347,8 +344,6 @@ def record_from_run(run_dir: Path) -> dict[str, Any]:
 
 def run_cell(config_data: dict[str, Any], seed: int, log_dir: str) -> dict[str, Any]:
     """Run one cell: an ordinary trainer run of a resolved config, in a worker process."""
-    from eqsb3.train import run
-
     log_path, host, group = Path(log_dir), socket.gethostname(), config_data.get("name") or "?"
     before = set(run_dirs_of(log_path, group, seed))
     try:
@@ -498,7 +493,7 @@ def locked_sweep(
         write_summary(sweep_dir, plan, records, info)
 
     jobs = (Job(c.key, run_cell, (c.config, c.seed, str(sweep_dir))) for c in todo)
-    interrupted = bool(todo) and run_jobs(jobs, on_done, backend, address, max_concurrent, len(todo))
+    interrupted = bool(todo) and run_jobs(jobs, on_done, backend, address, max_concurrent)
     for record in records:
         if record["status"] == "pending":  # never started (Ctrl-C)
             record.update(status="cancelled", error="cancelled")

@@ -32,6 +32,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common import callbacks as sb3_callbacks
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -61,9 +62,11 @@ from eqsb3.config import (
     vec_normalize_kwargs,
 )
 from eqsb3.evaluation import EvaluationResult, time_limit_of
+from eqsb3.growth import Growth
 from eqsb3.io import handling_sigint, write_json_atomic, write_text_atomic
 from eqsb3.schema import EXIT_INTERRUPTED, cli_error, one_line, run_cli
 from eqsb3.serialization import LOAD_ERRORS
+from eqsb3.unification import UnificationCallback
 
 PROG = "eqsb3.train"
 FINAL_KEYS = ("trials", "timesteps", "n_episodes", "mean_steps_to_goal", "mean_reward")  # of status.json
@@ -109,8 +112,6 @@ def want_progress_bar(setting: bool | str, stream: Any = None) -> bool:
         ci = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
         if ci or not (hasattr(stream, "isatty") and stream.isatty()):
             return False
-    from stable_baselines3.common import callbacks as sb3_callbacks
-
     if sb3_callbacks.tqdm is None:  # SB3's progress bar needs tqdm and rich
         notice = "no progress bar: it needs tqdm and rich (pip install tqdm rich)"
         print(f"{PROG}: notice: {notice}; set logging.progress_bar=false to silence this", file=sys.stderr)
@@ -239,9 +240,6 @@ def build_callbacks(
     start_of = {"initial_trials": initial_trials, "verbose": verbose}
     uni, grow = config.callbacks.unification, config.callbacks.growth
     if uni.enabled or grow.enabled:
-        from eqsb3.growth import Growth
-        from eqsb3.unification import UnificationCallback
-
         # every field of a config section is an argument; None: the default
         kwargs = {k: v for k, v in dataclasses.asdict(uni).items() if k != "enabled" and v is not None}
         kwargs.update(log_figure=uni.log_figure and config.logging.tensorboard, verbose=verbose)
@@ -322,22 +320,19 @@ def run(config: Config, seed: int, log_dir: str | Path = "runs") -> RunResult:
         run_config.resume = str(Path(run_config.resume).resolve())
     checkpoint = resolve_resume(run_config.resume) if run_config.resume is not None else None
 
-    env = make_env(run_config, seed, checkpoint)
+    env, run_dir = make_env(run_config, seed, checkpoint), None
     try:
         model, initial_trials = build_model(run_config, env, seed)
-    except BaseException:
-        _close(env)
-        raise
-    run_dir = make_run_dir(log_dir, run_config, seed)
-    first = {"timesteps_at_start": int(model.num_timesteps)}  # > 0 after a resume
-    try:
+        run_dir = make_run_dir(log_dir, run_config, seed)
         callbacks, named = build_callbacks(run_config, run_dir, initial_trials, checkpoint)
     except BaseException:  # a config error found this late still leaves no run folder behind
         _close(env)
-        shutil.rmtree(run_dir, ignore_errors=True)
-        with contextlib.suppress(OSError):
-            run_dir.parent.rmdir()  # the config's folder, if this run was its first
+        if run_dir is not None:
+            shutil.rmtree(run_dir, ignore_errors=True)
+            with contextlib.suppress(OSError):
+                run_dir.parent.rmdir()  # the config's folder, if this run was its first
         raise
+    first = {"timesteps_at_start": int(model.num_timesteps)}  # > 0 after a resume
     status = "failed"
     try:
         repeat = f"python -m eqsb3.train --config {run_dir / 'config.yaml'}"

@@ -15,6 +15,7 @@ config error, 130 Ctrl-C.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -29,6 +30,7 @@ from eqsb3.io import write_csv, write_json_atomic, write_text_atomic
 from eqsb3.report import RunInfo, pick, report_after
 from eqsb3.schema import ConfigError, cli_error
 from eqsb3.sweep import read_tool_config, resolve_config
+from eqsb3.train import run
 
 PROG = "eqsb3.tune"
 EXIT_ALL_FAILED, EXIT_INTERRUPTED = 1, schema.EXIT_INTERRUPTED
@@ -144,8 +146,6 @@ def run_trial(plan: TunePlan, params: dict[str, Any], name: str, log_dir: str) -
 
     :raises RuntimeError: when a run does not complete
     """
-    from eqsb3.train import run
-
     values, run_dirs = [], []
     objective = plan.spec.objective
     for seed in plan.spec.seeds:
@@ -196,8 +196,6 @@ def parse_tune(data: dict[str, Any], name: str | None = None, source: Path | Non
         raise ConfigError("space", "expected at least one key to tune, found none")
     space = {key: schema.build(ParamSpace, value, f"space.{key}") for key, value in spec.space.items()}
     path = resolve_config(spec.config, "config", source.parent if source is not None else None)
-    for text in spec.overrides:
-        schema.parse_override(text)
     overrides = [*(schema.format_override(k, v) for k, v in spec.set.items()), *spec.overrides]
     base = schema.read_yaml(path, key="config")
     plan = TunePlan(spec.name, spec, space, path, base, overrides, source)
@@ -310,7 +308,7 @@ def search(
         elif outcome.status == "failed":
             say(f"{done} failed: {outcome.error}")
 
-    interrupted = run_jobs(jobs(), on_done, backend, address, max_concurrent, n_total)
+    interrupted = run_jobs(jobs(), on_done, backend, address, max_concurrent)
     return [rows[k] for k in sorted(rows)], interrupted
 
 
@@ -336,7 +334,6 @@ def run_tune(
     backend: Literal["ray", "local"] = "ray",
     address: str | None = None,
     max_concurrent: int | None = None,
-    quiet: bool = False,
 ) -> TuneResult:
     """Run the search, write the trials table and the best config.
 
@@ -345,7 +342,6 @@ def run_tune(
     :param backend: ``ray`` (trials as Ray tasks) or ``local`` (worker processes)
     :param address: with ``ray``: the cluster to join (``None``: a new local instance)
     :param max_concurrent: trials running at once (default: the cores; on a cluster, no limit)
-    :param quiet: print nothing but errors
     :raises ConfigError: when Ray / Optuna are missing, an option is invalid, or the tune folder
         already holds a finished search
     """
@@ -357,10 +353,7 @@ def run_tune(
         raise ConfigError("name", f"expected a new tune folder, {found}")
     tune_dir.mkdir(parents=True, exist_ok=True)
 
-    def say(text: str) -> None:
-        if not quiet:
-            print(f"{PROG}: {text}", flush=True)
-
+    say = functools.partial(print, f"{PROG}:", flush=True)
     started, seeds, objective = time.time(), plan.spec.seeds, plan.spec.objective
     info: dict[str, Any] = {"tune": plan.name, "source": str(plan.source) if plan.source else None}
     info.update(config=str(plan.config_path), backend=backend, seeds=seeds, objective=vars(objective))

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
-import contextlib
 import importlib.util
-import io
 import json
 import multiprocessing
 import os
@@ -48,13 +46,12 @@ def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[st
     saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # this process's and its workers' stdout
     try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            if mode == "sequential":  # the sweep's own cell function, one after another
-                torch.set_num_threads(1)
-                where = str(log_dir / plan.name)
-                records = [run_cell(c.config, c.seed, where) | {"cell": c.key} for c in plan.cells]
-            else:
-                records = run_sweep(plan, log_dir, mode, max_concurrent=workers, plot=False).records  # type: ignore[arg-type]
+        if mode == "sequential":  # the sweep's own cell function, one after another
+            torch.set_num_threads(1)
+            where = str(log_dir / plan.name)
+            records = [run_cell(c.config, c.seed, where) | {"cell": c.key} for c in plan.cells]
+        else:
+            records = run_sweep(plan, log_dir, mode, max_concurrent=workers, plot=False).records  # type: ignore[arg-type]
     finally:
         sys.stdout.flush()
         os.dup2(saved, 1)
