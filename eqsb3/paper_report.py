@@ -300,24 +300,22 @@ class PaperTables:
         names = [g.label for g in groups]
 
         def cells(rows: list[dict[str, Any]], metric: str, scale: float, **where: Any) -> list[str]:
-            """A cell per group, with its number of seeds where some runs ended before this point."""
+            """A cell per group, with its number of seeds where some runs ended before this point and,
+            in the final row, the trials the runs ended at where they differ."""
             bounds, out = metric_range(metric, limit), []
             for g in groups:
-                row = pick(rows, group=g.key, **where)
-                n = f" (n={row['n_seeds']})" if row is not None and row["n_seeds"] < len(g.runs) else ""
-                out.append(fmt_ci(row, metric, 1, scale, bounds) + n)
+                row = pick(rows, group=g.key, **where) or {}
+                n = f" (n={row['n_seeds']})" if row and row["n_seeds"] < len(g.runs) else ""
+                if row.get("trials_min") != row.get("trials_max"):
+                    n += f" ({row['trials_min']}-{row['trials_max']})"
+                out.append(fmt_ci(row or None, metric, 1, scale, bounds) + n)
             return out
 
         for metric, label, scale in task.metrics:
             for rule in RULES:
                 points = sorted({r["trials"] for r in self.curves if r["rule"] == rule})
                 body = [[str(t), *cells(self.curves, metric, scale, rule=rule, trials=t)] for t in points]
-                finals = cells(self.final, metric, scale, rule=rule)
-                for i, g in enumerate(groups):  # the trials the runs ended at, where they differ
-                    end = pick(self.final, group=g.key, rule=rule) or {}
-                    if end.get("trials_min") != end.get("trials_max"):
-                        finals[i] += f" ({end['trials_min']}-{end['trials_max']})"
-                body.append(["final", *finals])
+                body.append(["final", *cells(self.final, metric, scale, rule=rule)])
                 lines += [f"**{label}, {RULE_TITLES[rule]}**", "", *md_table(["trials", *names], body)]
         groups = [g for g in groups if g.initial is not None]
         paper = self.paper_basis
