@@ -336,7 +336,9 @@ class RBFPolicy(BasePolicy):
         # this runs once per step: in-place ufuncs keep it to a few numpy calls
         if self._diagonal_gaussians and x.shape[0] == 1:
             # one observation (a step of one env): the same arithmetic on (d, N), bit for bit
-            diff = x.T - self._mu_t
+            # float64 arithmetic on float32 observations (exact): cast in the ufunc, not by its
+            # slower mixed-type loop
+            diff = np.subtract(x.T, self._mu_t, dtype=np.float64)
             np.multiply(diff, diff, out=diff)
             np.multiply(diff, self._half_inv_var_t, out=diff)
             d = diff.shape[0]

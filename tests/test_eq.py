@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.env_util import make_vec_env
 from toy_envs import Recorder, ScriptedObsEnv, make_walk
 
@@ -186,6 +187,25 @@ def test_a_large_batch_is_computed_in_chunks_with_the_same_values(monkeypatch: p
     assert np.array_equal(chunked, whole) and np.all(chunked.sum(axis=1) == 1.0)
     index = np.minimum((inside * 3).astype(int), 2)  # the cell of each point along each axis, by hand
     assert len({tuple(i) for i in index[chunked.argmax(axis=1) == 0]}) == 1  # one cell holds them
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_one_observation_has_the_batch_values_to_the_bit(d: int, dtype: type) -> None:
+    # the per-step path for one observation (diagonal Gaussians, computed on (d, N)) against
+    # the batch path on the same observation beside another, and against eq. 5 by hand
+    space = spaces.Box(-1.0, 1.0, (d,), dtype)
+    policy = RBFPolicy(space, spaces.Discrete(3), grid=[3] * d, width_scale=0.7)
+    rng = np.random.default_rng(d)
+    for _ in range(20):
+        x = rng.uniform(-1.5, 1.5, size=(1, d)).astype(dtype)
+        b1, phi1 = policy.features(x)
+        b2, phi2 = policy.features(np.concatenate([x, np.zeros((1, d), dtype)]))
+        assert np.array_equal(b1, b2[:1]) and np.array_equal(phi1, phi2[:1])
+        var = np.einsum("nii->ni", policy.cov_np)
+        by_hand = np.exp(-0.5 * (((x.astype(np.float64) - policy.mu_np) ** 2) / var).sum(axis=1))  # eq. 5
+        np.testing.assert_allclose(b1[0], by_hand, rtol=1e-12)
+        np.testing.assert_allclose(phi1[0], by_hand / by_hand.sum(), rtol=1e-12)  # eq. 10
 
 
 def test_predict_greedy_and_boltzmann() -> None:
