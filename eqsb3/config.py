@@ -373,16 +373,22 @@ def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
 
 
 def algo_kwargs(config: Config) -> dict[str, Any]:
-    """A copy of ``algo.kwargs`` with RL Zoo's ``lin_<x>`` schedule strings as SB3 schedules
-    from x down to 0 (raises :class:`ConfigError` on ``lin_`` without a number)."""
+    """A copy of ``algo.kwargs`` with the ``lin_`` schedule strings as SB3's ``LinearSchedule``:
+    RL Zoo's ``lin_<x>``, from x down to 0 over the budget, and ``lin_<start>_<end>_<fraction>``,
+    from start to end over the first fraction of the budget, then end (SB3's ``get_linear_fn``)
+    (raises :class:`ConfigError` on any other ``lin_`` string)."""
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
         if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
             try:
-                kwargs[key] = LinearSchedule(float(kwargs[key][4:]), 0.0, 1.0)
+                numbers = [float(part) for part in kwargs[key][4:].split("_")]
+                start, end, fraction = numbers if len(numbers) == 3 else (*numbers, 0.0, 1.0)
+                if not 0.0 < fraction <= 1.0:
+                    raise ValueError
             except ValueError:
-                found = f"found {kwargs[key]!r}"
-                raise ConfigError(f"algo.kwargs.{key}", f"expected lin_<number>, {found}") from None
+                expected = "expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1)"
+                raise ConfigError(f"algo.kwargs.{key}", f"{expected}, found {kwargs[key]!r}") from None
+            kwargs[key] = LinearSchedule(start, end, fraction)
     return kwargs
 
 

@@ -362,6 +362,11 @@ def test_zoo_normalize_and_schedules() -> None:
     assert (
         load_config("cartpole_ppo").algo.kwargs["learning_rate"] == "lin_0.001"
     )  # the config keeps the text
+    # lin_<start>_<end>_<fraction>: 0.5 down to 0.02 over the first 30% of the budget, then 0.02
+    config = load_config("mountaincar_eq", overrides=["algo.kwargs.learning_rate=lin_0.5_0.02_0.3"])
+    rate = algo_kwargs(config)["learning_rate"]
+    by_hand = [0.5, 0.5 - 0.48 * 0.15 / 0.3, 0.02, 0.02, 0.02]  # at 0, 15, 30, 31 and 100% of the budget
+    assert [rate(p) for p in (1.0, 0.85, 0.7, 0.69, 0.0)] == pytest.approx(by_hand)
 
 
 def test_resume_path_must_exist(tmp_path: Path) -> None:
@@ -400,7 +405,16 @@ CLI_ERRORS = {
     ),
     "not a schedule": (
         ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=lin_fast")],
-        "algo.kwargs.clip_range: expected lin_<number>, found 'lin_fast'",
+        "algo.kwargs.clip_range: expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1), "
+        "found 'lin_fast'",
+    ),
+    "a schedule with two numbers": (
+        ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02")],
+        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
+    ),
+    "a schedule ending at no fraction of the budget": (
+        ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02_0")],
+        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
     ),
     "a schedule where a number goes": (
         ["--config", "ball_eq", *sets("algo.kwargs.temperature=lin_0.1")],
