@@ -373,21 +373,20 @@ def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
 
 
 def algo_kwargs(config: Config) -> dict[str, Any]:
-    """A copy of ``algo.kwargs`` with the ``lin_`` schedule strings as SB3's ``LinearSchedule``:
-    RL Zoo's ``lin_<x>``, from x down to 0 over the budget, and ``lin_<start>_<end>_<fraction>``,
-    from start to end over the first fraction of the budget, then end (SB3's ``get_linear_fn``)
-    (raises :class:`ConfigError` on any other ``lin_`` string)."""
+    """A copy of ``algo.kwargs`` with ``lin_`` strings as SB3's ``LinearSchedule``: RL Zoo's ``lin_<x>``
+    (x down to 0 over the budget) or ``lin_<start>_<end>_<fraction>`` (start to end over that fraction
+    of the budget, then end: SB3's ``get_linear_fn``); any other ``lin_`` is a :class:`ConfigError`."""
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
-        if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
+        if isinstance(text := kwargs.get(key), str) and text.startswith("lin_"):
+            numbers = text[4:].split("_")  # lin_<x> is lin_<x>_0_1
             try:
-                numbers = [float(part) for part in kwargs[key][4:].split("_")]
-                start, end, fraction = numbers if len(numbers) == 3 else (*numbers, 0.0, 1.0)
-                if not 0.0 < fraction <= 1.0:
-                    raise ValueError
+                start, end, fraction = map(float, numbers if len(numbers) == 3 else [*numbers, 0, 1])
             except ValueError:
+                start = end = fraction = float("nan")
+            if not 0.0 < fraction <= 1.0:
                 expected = "expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1)"
-                raise ConfigError(f"algo.kwargs.{key}", f"{expected}, found {kwargs[key]!r}") from None
+                raise ConfigError(f"algo.kwargs.{key}", f"{expected}, found {text!r}")
             kwargs[key] = LinearSchedule(start, end, fraction)
     return kwargs
 

@@ -34,19 +34,16 @@ def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
     write_text_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
-def csv_value(value: Any) -> Any:
-    """A cell of a CSV: NaN is empty (the csv module writes ``None`` as empty, anything else with ``str``)."""
-    return "" if isinstance(value, float) and math.isnan(value) else value
-
-
 def write_csv(path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> None:
-    """The one CSV writer: a whole table, written atomically (a growing log: all its rows each time)."""
+    """The one CSV writer: a whole table, written atomically (a growing log: all its rows each time);
+    NaN is an empty cell, as None and a missing key are (anything else is written with ``str``)."""
     if fields is None:
         fields = list(dict.fromkeys(k for row in rows for k in row))
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
-    writer.writerows({k: csv_value(row.get(k)) for k in fields} for row in rows)
+    cells = ({k: "" if isinstance(v, float) and math.isnan(v) else v for k, v in r.items()} for r in rows)
+    writer.writerows(cells)
     write_text_atomic(path, buffer.getvalue())
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from eqsb3.evaluation import CSV_FIELDS
+from eqsb3.io import write_csv
 from eqsb3.report import (
     eval_rows,
     find_runs,
@@ -120,6 +121,12 @@ def test_the_table_clips_intervals_to_the_metrics_range() -> None:
         row[key] = math.nan
     cells = markdown_table([row]).splitlines()[2].split(" | ")
     assert cells[4:6] == ["20.0 [0.0, 274.1]", "20 [0, 100]"]  # not [-234.1, ...] nor [-234, 274]
+
+
+def test_the_csv_writer_leaves_nan_none_and_missing_cells_empty(tmp_path: Path) -> None:
+    rows = [{"a": 1.5, "b": math.nan, "c": None, "extra": 3}, {"a": np.float64("nan"), "c": "x"}]
+    write_csv(tmp_path / "t.csv", rows, fields=["a", "b", "c"])
+    assert (tmp_path / "t.csv").read_text() == "a,b,c\n1.5,,\n,,x\n"  # by hand
 
 
 def test_the_curves_figure_keeps_its_title(
