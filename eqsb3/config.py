@@ -375,7 +375,7 @@ def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
 def algo_kwargs(config: Config) -> dict[str, Any]:
     """A copy of ``algo.kwargs`` with ``lin_`` strings as SB3's ``LinearSchedule``: RL Zoo's ``lin_<x>``
     (x down to 0 over the budget) or ``lin_<start>_<end>_<fraction>`` (start to end over that fraction
-    of the budget, then end: SB3's ``get_linear_fn``); any other ``lin_`` is a :class:`ConfigError`."""
+    of the budget, then end); any other ``lin_``, or a non-finite number, is a :class:`ConfigError`."""
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
         if isinstance(text := kwargs.get(key), str) and text.startswith("lin_"):
@@ -384,7 +384,7 @@ def algo_kwargs(config: Config) -> dict[str, Any]:
                 start, end, fraction = map(float, numbers if len(numbers) == 3 else [*numbers, 0, 1])
             except ValueError:
                 start = end = fraction = float("nan")
-            if not 0.0 < fraction <= 1.0:
+            if not (0.0 < fraction <= 1.0 and abs(start) + abs(end) < float("inf")):  # finite, not NaN
                 expected = "expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1)"
                 raise ConfigError(f"algo.kwargs.{key}", f"{expected}, found {text!r}")
             kwargs[key] = LinearSchedule(start, end, fraction)

@@ -412,6 +412,10 @@ CLI_ERRORS = {
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02")],
         "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
     ),
+    "an infinite schedule": (
+        ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_inf")],
+        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
+    ),
     "a schedule ending at no fraction of the budget": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02_0")],
         "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
