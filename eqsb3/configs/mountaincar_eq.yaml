@@ -8,7 +8,8 @@
 # 100k, <= 64 functions) are NOT met with the options that exist: 3 seeds, first >= -110
 # at 15k / never / 15k, then -125 / -126 / -126 at 100k. gamma 0.99, width_scale 0.8 and
 # learning_rate lin_0.7_0.02_0.3 meet both on 10 of the 18 screen seeds it was picked on, but on
-# 2 of the benchmark's 5 (results/classic/screens/screen_mc7): not adopted.
+# 2 of the benchmark's 5, and with initial_value 5 as well 3 of 5 (results/classic/screens/
+# screen_mc7, screen_mc8): not adopted.
 # Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
 env:
   id: MountainCar-v0
