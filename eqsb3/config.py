@@ -379,9 +379,9 @@ def algo_kwargs(config: Config) -> dict[str, Any]:
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
         if isinstance(text := kwargs.get(key), str) and text.startswith("lin_"):
-            numbers = text[4:].split("_")  # lin_<x> is lin_<x>_0_1
-            try:
-                start, end, fraction = map(float, numbers if len(numbers) == 3 else [*numbers, 0, 1])
+            numbers = text[4:].split("_")
+            try:  # lin_<x> is lin_<x>_0_1; any count but 1 or 3 fails to unpack
+                start, end, fraction = map(float, [*numbers, "0", "1"] if len(numbers) == 1 else numbers)
             except ValueError:
                 start = end = fraction = float("nan")
             if not (0.0 < fraction <= 1.0 and abs(start) + abs(end) < float("inf")):  # finite, not NaN

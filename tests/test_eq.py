@@ -197,12 +197,12 @@ def test_one_observation_has_the_batch_values_to_the_bit(d: int, dtype: type) ->
     space = spaces.Box(-1.0, 1.0, (d,), dtype)
     policy = RBFPolicy(space, spaces.Discrete(3), grid=[3] * d, width_scale=0.7)
     rng = np.random.default_rng(d)
+    var = np.einsum("nii->ni", policy.cov_np)
     for _ in range(20):
         x = rng.uniform(-1.5, 1.5, size=(1, d)).astype(dtype)
         b1, phi1 = policy.features(x)
         b2, phi2 = policy.features(np.concatenate([x, np.zeros((1, d), dtype)]))
         assert np.array_equal(b1, b2[:1]) and np.array_equal(phi1, phi2[:1])
-        var = np.einsum("nii->ni", policy.cov_np)
         by_hand = np.exp(-0.5 * (((x.astype(np.float64) - policy.mu_np) ** 2) / var).sum(axis=1))  # eq. 5
         np.testing.assert_allclose(b1[0], by_hand, rtol=1e-12)
         np.testing.assert_allclose(phi1[0], by_hand / by_hand.sum(), rtol=1e-12)  # eq. 10
