@@ -24,6 +24,7 @@ from stable_baselines3.common.type_aliases import (
     TrainFreq,
     TrainFrequencyUnit,
 )
+from stable_baselines3.common.utils import FloatSchedule
 from stable_baselines3.common.vec_env import VecEnv
 
 from eqsb3 import basis as bf
@@ -89,17 +90,20 @@ class EQ(OffPolicyAlgorithm):
     compared). EQ runs on the CPU only.
 
     Saving: ``save`` writes SB3's zip with every field as JSON, including the spaces, the
-    learning rate (a float or SB3's linear/constant schedule) and the policy class (by name),
-    and the weights as a tensor file that loads with ``weights_only=True``. :meth:`load`
-    never unpickles unless told to (``allow_pickle=True``, for models saved in SB3's own
-    format by older versions, or a custom learning-rate callable).
+    learning rate and the temperature (each a float or SB3's linear/constant schedule) and the
+    policy class (by name), and the weights as a tensor file that loads with
+    ``weights_only=True``. :meth:`load` never unpickles unless told to (``allow_pickle=True``,
+    for models saved in SB3's own format by older versions, or a custom callable).
 
     :param policy: the policy model to use (``"RBFPolicy"``)
     :param env: the environment to learn from (if registered in Gym, can be str)
     :param learning_rate: ``alpha`` of eq. 10; a float or a schedule of the progress remaining
         (from 1 to 0)
     :param gamma: the discount factor ``gamma`` (eq. 9)
-    :param temperature: ``T`` of the Boltzmann action selection (eq. 27), passed to the policy
+    :param temperature: ``T`` of the Boltzmann action selection (eq. 27), passed to the policy; a
+        float (the paper's) or, beyond the paper, a schedule of the progress remaining (from 1 to
+        0, as ``learning_rate``; positive at both ends), which sets the policy's ``T`` before
+        every action from the progress after the previous step
     :param stats_window_size: window size for the rollout logging, specifying the number of
         episodes to average the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -123,7 +127,7 @@ class EQ(OffPolicyAlgorithm):
         env: GymEnv | str,
         learning_rate: float | Schedule = 0.25,
         gamma: float = 0.99,
-        temperature: float = 0.1,
+        temperature: float | Schedule = 0.1,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -132,8 +136,9 @@ class EQ(OffPolicyAlgorithm):
         device: th.device | str = "cpu",
         _init_setup_model: bool = True,
     ) -> None:
-        if not temperature > 0:
-            raise ValueError(f"temperature must be > 0, got {temperature}")
+        ends = (temperature(1.0), temperature(0.0)) if callable(temperature) else (temperature,)
+        if not all(t > 0 for t in ends):
+            raise ValueError(f"temperature must be > 0 (a schedule: at its start and end), got {ends}")
         super().__init__(
             policy,
             env,
@@ -156,7 +161,8 @@ class EQ(OffPolicyAlgorithm):
             supported_action_spaces=(spaces.Discrete,),
             support_multi_env=True,
         )
-        self.temperature = float(temperature)
+        self.temperature: float | Schedule = temperature if callable(temperature) else float(temperature)
+        self._temperature_schedule: Schedule | None = None  # set up from a callable temperature
         self._td_abs_sum = 0.0
         self._td_count = 0
         # the policy's activations (b, phi) at the observation whose bytes are _cache_key (its
@@ -180,10 +186,18 @@ class EQ(OffPolicyAlgorithm):
         if self.device.type != "cpu":
             warnings.warn(f"EQ runs on the CPU only; ignoring device={self.device}", stacklevel=2)
             self.device = th.device("cpu")
-        self.policy_kwargs["temperature"] = self.temperature
+        if callable(self.temperature):  # T at the progress so far (1 for a new model)
+            self._temperature_schedule = FloatSchedule(self.temperature)
+        self.policy_kwargs["temperature"] = self._temperature_now()
         super()._setup_model()
         self.replay_buffer = None  # EQ learns online: nothing is replayed
         self.policy.reseed(self.seed)
+
+    def _temperature_now(self) -> float:
+        """``T`` of eq. 27 at the current progress: the constant, or the schedule's value."""
+        if self._temperature_schedule is None:
+            return float(self.temperature)  # type: ignore[arg-type]
+        return self._temperature_schedule(self._current_progress_remaining)
 
     def set_random_seed(self, seed: int | None = None) -> None:
         super().set_random_seed(seed)
@@ -206,6 +220,7 @@ class EQ(OffPolicyAlgorithm):
             "_gumbel_next",
             "_chosen_u",
             "_chosen_weights",
+            "_temperature_schedule",
             "_last_obs",
             "_last_original_obs",
             "_last_episode_starts",
@@ -226,11 +241,12 @@ class EQ(OffPolicyAlgorithm):
         include: Iterable[str] | None = None,
     ) -> None:
         """SB3's ``save`` (the same zip: ``data``, ``policy.pth``, ``system_info.txt``), with the
-        spaces, the learning rate and the policy class as JSON descriptions instead of pickles.
+        spaces, the learning rate, the temperature and the policy class as JSON descriptions
+        instead of pickles.
         ``lr_schedule`` is not stored: loading rebuilds it from ``learning_rate``, as SB3 does.
 
-        A learning rate that is a custom callable (not a float or SB3's constant or linear
-        schedule) cannot be described: it is pickled as SB3 would, with a warning, and
+        A learning rate or temperature that is a custom callable (not a float or SB3's constant
+        or linear schedule) cannot be described: it is pickled as SB3 would, with a warning, and
         :meth:`load` then needs ``allow_pickle=True`` or ``custom_objects``.
         """
         excluded = set(exclude or ()) | set(self._excluded_save_params()) | {"policy", "lr_schedule"}
@@ -241,16 +257,17 @@ class EQ(OffPolicyAlgorithm):
                 data[key] = ser.describe_space(data[key]) or data[key]
         if "policy_class" in data:
             data["policy_class"] = ser.describe_class(data["policy_class"], self.policy_aliases)
-        if "learning_rate" in data:
-            rate = ser.describe_schedule(data["learning_rate"])
-            if rate is None:
+        for key in ("learning_rate", "temperature"):
+            if key not in data:
+                continue
+            if (described := ser.describe_schedule(data[key])) is None:
                 warnings.warn(
-                    "learning_rate is a custom callable: it is saved as a pickle, and EQ.load will "
-                    "need allow_pickle=True (or custom_objects={'learning_rate': ...})",
+                    f"{key} is a custom callable: it is saved as a pickle, and EQ.load will "
+                    f"need allow_pickle=True (or custom_objects={{'{key}': ...}})",
                     stacklevel=2,
                 )
             else:
-                data["learning_rate"] = rate
+                data[key] = described
         save_to_zip_file(path, data=data, params=self.get_parameters(), pytorch_variables=None)
 
     @classmethod
@@ -345,6 +362,8 @@ class EQ(OffPolicyAlgorithm):
         obs = self._last_obs
         assert isinstance(obs, np.ndarray)
         policy = self.policy
+        if self._temperature_schedule is not None:  # a T schedule: T at the progress so far
+            policy.temperature = self._temperature_schedule(self._current_progress_remaining)
         # the features of obs were cached by the previous _store_transition (x' then, x now)
         if obs.tobytes() != self._cache_key or self._cache_version != policy.version:
             self._features_of(obs)
@@ -503,6 +522,8 @@ class EQ(OffPolicyAlgorithm):
             self._td_abs_sum, self._td_count = 0.0, 0
         self.logger.record("eq/n_basis", self.policy.n_basis)
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
+        if self._temperature_schedule is not None:
+            self.logger.record("train/temperature", self.policy.temperature)
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         super().dump_logs()
 

@@ -367,6 +367,10 @@ def test_zoo_normalize_and_schedules() -> None:
     rate = algo_kwargs(config)["learning_rate"]
     by_hand = [0.5, 0.5 - 0.48 * 0.15 / 0.3, 0.02, 0.02, 0.02]  # at 0, 15, 30, 31 and 100% of the budget
     assert [rate(p) for p in (1.0, 0.85, 0.7, 0.69, 0.0)] == pytest.approx(by_hand)
+    # EQ's temperature (T of eq. 27) takes the same strings: 1 down to 0.1 over the first 10%
+    config = load_config("mountaincar_eq", overrides=["algo.kwargs.temperature=lin_1.0_0.1_0.1"])
+    temperature = algo_kwargs(check_config(config))["temperature"]
+    assert [temperature(p) for p in (1.0, 0.95, 0.9, 0.0)] == pytest.approx([1.0, 0.55, 0.1, 0.1])
 
 
 def test_resume_path_must_exist(tmp_path: Path) -> None:
@@ -405,24 +409,29 @@ CLI_ERRORS = {
     ),
     "not a schedule": (
         ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=lin_fast")],
-        "algo.kwargs.clip_range: expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1), "
-        "found 'lin_fast'",
+        "algo.kwargs.clip_range: expected a number, lin_<number> or lin_<start>_<end>_<fraction> "
+        "(0 < fraction <= 1), found 'lin_fast'",
     ),
     "a schedule with two numbers": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02")],
-        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
+        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction>",
     ),
     "an infinite schedule": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_inf")],
-        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
+        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction>",
     ),
     "a schedule ending at no fraction of the budget": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02_0")],
-        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
+        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction>",
     ),
-    "a schedule where a number goes": (
+    "a temperature schedule reaching 0": (
         ["--config", "ball_eq", *sets("algo.kwargs.temperature=lin_0.1")],
-        "algo.kwargs.temperature: expected a number, found 'lin_0.1' (string)",
+        "algo.kwargs.temperature: expected T > 0 (eq. 27) all along, found 'lin_0.1', which reaches 0",
+    ),
+    "a word where a schedule or number goes": (
+        ["--config", "ball_eq", *sets("algo.kwargs.learning_rate=fast")],
+        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction> "
+        "(0 < fraction <= 1), found 'fast'",
     ),
     "a wrong type for a baseline's argument": (
         ["--config", "cartpole_dqn", *sets("algo.kwargs.buffer_size=1.5")],
