@@ -14,17 +14,21 @@
 name: compare_classic
 configs:
   - mountaincar_eq
+  # These four keep mountaincar_eq's settings from before its T schedule (gamma 1, T 0.1,
+  # sigma 1.15 x the cell; alpha lin_0.5 for Q-learning, 0.5 for the others): results/classic/.
   - config: mountaincar_eq              # 8 x 8 cells
     label: mountaincar_qlearning
-    set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
-          callbacks.unification.enabled: false}
+    set: {<<: &before {algo.kwargs.gamma: 1.0, algo.kwargs.temperature: 0.1,
+                       algo.policy_kwargs.width_scale: 1.15},
+          algo.kwargs.learning_rate: lin_0.5, algo.policy_kwargs.basis: rectangular,
+          callbacks.growth.enabled: false, callbacks.unification.enabled: false}
   - config: mountaincar_eq              # 8 x 8 fixed Gaussians at a constant alpha 0.5 ...
     label: mountaincar_fixed_gaussian
-    set: {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: false,
+    set: {<<: *before, algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: false,
           callbacks.unification.enabled: false}
   - config: mountaincar_eq              # ... and with ball_eq's growth and unification
     label: mountaincar_growth_merge     # (scripts/self_org.py's pair, until 57ec12a)
-    set: &growth_merge {algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true,
+    set: &growth_merge {<<: *before, algo.kwargs.learning_rate: 0.5, callbacks.growth.enabled: true,
           callbacks.growth.coverage: 0.1, callbacks.unification.enabled: true,
           callbacks.unification.a: 50.0, callbacks.unification.b: 0.5,
           callbacks.unification.beta: 0.05, callbacks.unification.threshold: 0.2,
