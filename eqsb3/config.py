@@ -375,18 +375,18 @@ def vec_normalize_kwargs(config: Config) -> dict[str, Any] | None:
 def algo_kwargs(config: Config) -> dict[str, Any]:
     """A copy of ``algo.kwargs`` with ``lin_`` strings as SB3's ``LinearSchedule``: RL Zoo's ``lin_<x>``
     (x down to 0 over the budget) or ``lin_<start>_<end>_<fraction>`` (start to end over that fraction
-    of the budget, then end); any other string, or a non-finite number, is a :class:`ConfigError`."""
+    of the budget, then end); another ``lin_``, or one with a non-finite number, is a :class:`ConfigError`."""
     kwargs = copy.deepcopy(config.algo.kwargs)
     for key in SCHEDULE_KWARGS:
-        if isinstance(text := kwargs.get(key), str):
-            numbers = text[4:].split("_") if text.startswith("lin_") else []
-            try:  # lin_<x> is lin_<x>_0_1; any count but 1 or 3 (none: not lin_) fails to unpack
+        if isinstance(text := kwargs.get(key), str) and text.startswith("lin_"):
+            numbers = text[4:].split("_")
+            try:  # lin_<x> is lin_<x>_0_1; any count but 1 or 3 fails to unpack
                 start, end, fraction = map(float, [*numbers, "0", "1"] if len(numbers) == 1 else numbers)
             except ValueError:
                 start = end = fraction = float("nan")
             if not (0.0 < fraction <= 1.0 and abs(start) + abs(end) < float("inf")):  # finite, not NaN
-                expected = "expected a number, lin_<number> or lin_<start>_<end>_<fraction>"
-                raise ConfigError(f"algo.kwargs.{key}", f"{expected} (0 < fraction <= 1), found {text!r}")
+                expected = "expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1)"
+                raise ConfigError(f"algo.kwargs.{key}", f"{expected}, found {text!r}")
             kwargs[key] = LinearSchedule(start, end, fraction)
     return kwargs
 
@@ -458,10 +458,9 @@ def check_config(config: Config) -> Config:
         found = f"found {config.algo.kwargs['temperature']!r}, which reaches {min(t.start, t.end):g}"
         raise ConfigError("algo.kwargs.temperature", f"expected T > 0 (eq. 27) all along, {found}")
     params = inspect.signature(algo_cls.__init__).parameters  # annotations as written, not evaluated
-    for name, value in kwargs.items():  # plain numbers, flags, names: checked here
-        if isinstance(value, LinearSchedule):  # a lin_ string, checked above
-            continue
-        if (tp := SCALAR_TYPES.get(params[name].annotation if name in params else None)) is not None:
+    for name, value in kwargs.items():  # plain numbers, flags, names (lin_ strings: above): checked here
+        tp = SCALAR_TYPES.get(params[name].annotation if name in params else None)
+        if tp is not None and not isinstance(value, LinearSchedule):
             convert(value, tp, f"algo.kwargs.{name}")
     if (normalize := vec_normalize_kwargs(config)) is not None:
         _check_kwargs("env.normalize", VecNormalize, normalize, skip=("venv",))

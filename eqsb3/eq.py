@@ -102,8 +102,10 @@ class EQ(OffPolicyAlgorithm):
     :param gamma: the discount factor ``gamma`` (eq. 9)
     :param temperature: ``T`` of the Boltzmann action selection (eq. 27), passed to the policy; a
         float (the paper's) or, beyond the paper, a schedule of the progress remaining (from 1 to
-        0, as ``learning_rate``; positive at both ends), which sets the policy's ``T`` before
-        every action from the progress after the previous step
+        0, as ``learning_rate``; positive at both ends): the policy's ``T`` is its value at the
+        progress after every step, so each action is drawn at the progress of the steps before
+        it (the first step of a later ``learn`` call, as SB3's ``alpha``, at the progress where
+        the previous call ended)
     :param stats_window_size: window size for the rollout logging, specifying the number of
         episodes to average the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -362,8 +364,6 @@ class EQ(OffPolicyAlgorithm):
         obs = self._last_obs
         assert isinstance(obs, np.ndarray)
         policy = self.policy
-        if self._temperature_schedule is not None:  # a T schedule: T at the progress so far
-            policy.temperature = self._temperature_schedule(self._current_progress_remaining)
         # the features of obs were cached by the previous _store_transition (x' then, x now)
         if obs.tobytes() != self._cache_key or self._cache_version != policy.version:
             self._features_of(obs)
@@ -484,6 +484,7 @@ class EQ(OffPolicyAlgorithm):
         # OffPolicyAlgorithm's empty _on_step
         always_info_buffer = type(self)._update_info_buffer is not _SB3_INFO_BUFFER
         own_on_step = type(self)._on_step is not OffPolicyAlgorithm._on_step
+        temperature = self._temperature_schedule  # a T schedule: T follows the progress
         num_collected_steps, num_collected_episodes = 0, 0
         callback.on_rollout_start()
         continue_training = True
@@ -501,6 +502,8 @@ class EQ(OffPolicyAlgorithm):
                 self._update_info_buffer(infos, dones)
             self._store_transition(replay_buffer, buffer_actions, new_obs, rewards, dones, infos)
             self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+            if temperature is not None:
+                self.policy.temperature = temperature(self._current_progress_remaining)
             if own_on_step:
                 self._on_step()
             for _ in range(ended):
@@ -523,7 +526,7 @@ class EQ(OffPolicyAlgorithm):
         self.logger.record("eq/n_basis", self.policy.n_basis)
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         if self._temperature_schedule is not None:
-            self.logger.record("train/temperature", self.policy.temperature)
+            self.logger.record("train/temperature", self._temperature_now())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         super().dump_logs()
 

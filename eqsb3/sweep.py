@@ -528,12 +528,9 @@ def spec_data(plan: SweepPlan) -> dict[str, Any]:
     """The sweep config as plain data, with file paths made absolute (so sweep.yaml runs from anywhere)."""
     data = dataclasses.asdict(plan.spec)
     base = plan.source.parent if plan.source is not None else None
-    for entry in data["configs"]:
-        path = Path(entry["config"])
-        if path.is_file():
-            entry["config"] = str(path.resolve())
-        elif base is not None and (base / path).is_file():
-            entry["config"] = str((base / path).resolve())
+    for entry in data["configs"]:  # a file (from the cwd, else beside the sweep file); a shipped name stays
+        if Path(entry["config"]).is_file() or (base is not None and (base / entry["config"]).is_file()):
+            entry["config"] = str(resolve_config(entry["config"], "configs", base))
     return data
 
 

@@ -249,15 +249,12 @@ def build_callbacks(
         unification = construct(
             "callbacks.unification", "UnificationCallback", UnificationCallback, merge=uni.enabled, **kwargs
         )
-        if checkpoint is not None:
-            state = sidecar(checkpoint, "unification_", "npz")
-            if state.is_file():
-                try:
-                    unification.load(state)
-                except LOAD_ERRORS as exc:
-                    raise ConfigError(
-                        "resume", f"expected a readable unification state, found {state}: {one_line(exc)}"
-                    ) from None
+        if checkpoint is not None and (state := sidecar(checkpoint, "unification_", "npz")).is_file():
+            try:
+                unification.load(state)
+            except LOAD_ERRORS as exc:
+                expected = "expected a readable unification state"
+                raise ConfigError("resume", f"{expected}, found {state}: {one_line(exc)}") from None
         callbacks.append(unification)
         named["unification"] = unification
     counter = named["counter"] = TrialCounter(initial_trials)

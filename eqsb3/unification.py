@@ -68,7 +68,8 @@ class UnificationCallback(BaseCallback):
         on every transition (``"step"``) or at every episode end (``"episode"``)
     :param min_basis: never merge below this many basis functions
     :param temperature: ``T`` of the Boltzmann distributions compared by the K-L term
-        (eqs. 12-14); default: the policy's own ``T`` (eq. 27), as in the paper
+        (eqs. 12-14); default: the policy's own ``T`` (eq. 27), as in the paper (with EQ's
+        ``temperature`` schedule: its value at the time)
     :param gap_temperature: instead, that ``T`` as a multiple of the mean action-value gap at
         the centres (scale-free; exclusive with ``temperature``)
     :param value_weight: weight of the value term added to eq. 16 (0: the paper's eq. 16)

@@ -409,29 +409,32 @@ CLI_ERRORS = {
     ),
     "not a schedule": (
         ["--config", "cartpole_ppo", *sets("algo.kwargs.clip_range=lin_fast")],
-        "algo.kwargs.clip_range: expected a number, lin_<number> or lin_<start>_<end>_<fraction> "
-        "(0 < fraction <= 1), found 'lin_fast'",
+        "algo.kwargs.clip_range: expected lin_<number> or lin_<start>_<end>_<fraction> (0 < fraction <= 1), "
+        "found 'lin_fast'",
     ),
     "a schedule with two numbers": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02")],
-        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction>",
+        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
     ),
     "an infinite schedule": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_inf")],
-        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction>",
+        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
     ),
     "a schedule ending at no fraction of the budget": (
         ["--config", "mountaincar_eq", *sets("algo.kwargs.learning_rate=lin_0.5_0.02_0")],
-        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction>",
+        "algo.kwargs.learning_rate: expected lin_<number> or lin_<start>_<end>_<fraction>",
     ),
     "a temperature schedule reaching 0": (
         ["--config", "ball_eq", *sets("algo.kwargs.temperature=lin_0.1")],
         "algo.kwargs.temperature: expected T > 0 (eq. 27) all along, found 'lin_0.1', which reaches 0",
     ),
+    "a schedule where a number goes": (
+        ["--config", "ball_eq", *sets("algo.kwargs.gamma=lin_0.1")],
+        "algo.kwargs.gamma: expected a number, found 'lin_0.1' (string)",
+    ),
     "a word where a schedule or number goes": (
         ["--config", "ball_eq", *sets("algo.kwargs.learning_rate=fast")],
-        "algo.kwargs.learning_rate: expected a number, lin_<number> or lin_<start>_<end>_<fraction> "
-        "(0 < fraction <= 1), found 'fast'",
+        "algo.kwargs.learning_rate: expected a number, found 'fast' (string)",
     ),
     "a wrong type for a baseline's argument": (
         ["--config", "cartpole_dqn", *sets("algo.kwargs.buffer_size=1.5")],

@@ -93,35 +93,35 @@ def test_a_learning_rate_schedule_is_followed_step_by_step(n_envs: int) -> None:
 
 @pytest.mark.parametrize("n_envs", [1, 4])
 def test_a_temperature_schedule_sets_t_before_every_draw(n_envs: int) -> None:
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import LinearSchedule
-
-    seen: list[tuple[float, np.ndarray, np.ndarray]] = []  # per vector step: T, U(x, .), the actions
-
-    class Watch(BaseCallback):  # on_step: after the draw, before the step is learned from
-        def _on_step(self) -> bool:
-            policy = self.model.policy
-            seen.append((policy.temperature, policy.q_values(self.model._last_obs), self.locals["actions"]))
-            return True
 
     env = make_vec_env(lambda: make_walk(max_steps=25, step=0.25, goal=0.5), n_envs=n_envs, seed=2)
     model = EQ(
-        "RBFPolicy", env, temperature=LinearSchedule(2.0, 0.05, 0.5), policy_kwargs=dict(grid=(3, 3)), seed=0
+        "RBFPolicy", env, temperature=LinearSchedule(2.0, 0.05, 1.0), policy_kwargs=dict(grid=(3, 3)), seed=0
     )
+    policy, draw = model.policy, model.policy.select_actions
+    seen: list[tuple[float, np.ndarray, np.ndarray]] = []  # per draw: T, U(x, .), the actions drawn
+
+    def recording(u: np.ndarray, deterministic: bool, gumbel: np.ndarray | None = None) -> np.ndarray:
+        actions = draw(u, deterministic, gumbel)
+        seen.append((policy.temperature, u.copy(), actions))
+        return actions
+
+    policy.select_actions = recording  # type: ignore[method-assign]
     total = 1200
-    model.learn(total, callback=Watch())
+    model.learn(total)
     assert len(seen) == total // n_envs
-    # by hand: T from 2 down to 0.05 over the first half of the budget, then 0.05; vector step k
-    # (0-based) draws with T at the progress after its k previous steps
-    done = [k * n_envs / total for k in range(len(seen))]
-    expected_t = [2.0 + (0.05 - 2.0) * min(1.0, f / 0.5) for f in done]
+    # by hand: T from 2 down to 0.05 over the budget; vector step k (0-based) draws with T at the
+    # progress after its k previous steps, and after the last step T is the schedule's end
+    expected_t = [2.0 + (0.05 - 2.0) * (k * n_envs / total) for k in range(len(seen))]
     np.testing.assert_allclose([t for t, _, _ in seen], expected_t, rtol=1e-12)
+    assert policy.temperature == pytest.approx(0.05, rel=1e-12)
     # eq. 27 by the Gumbel-max identity, from the policy's stream (seed 0) drawn in step order
     noise = np.random.default_rng(0).gumbel(size=(len(seen), n_envs, 5))  # 5 actions
     expected = [(u * (1.0 / t) + g).argmax(axis=1) for (t, u, _), g in zip(seen, noise, strict=True)]
     np.testing.assert_array_equal(np.array([a for _, _, a in seen]), np.array(expected))
-    assert len({tuple(a) for _, _, a in seen[: len(seen) // 4]}) > 1  # the draws do vary
-    assert model.policy.temperature == pytest.approx(0.05)
+    at_start = [(u * (1.0 / 2.0) + g).argmax(axis=1) for (_, u, _), g in zip(seen, noise, strict=True)]
+    assert not np.array_equal(np.array(at_start), np.array(expected))  # T = 2 throughout draws otherwise
 
 
 def test_a_temperature_must_stay_positive() -> None:

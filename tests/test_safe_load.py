@@ -94,19 +94,21 @@ def test_the_saved_zip_holds_no_pickle_and_loads_without_unpickling(
 
 
 def test_a_temperature_schedule_is_saved_as_json_and_loads_where_training_left_it(tmp_path: Path) -> None:
-    model, path = saved_model(tmp_path, temperature=LinearSchedule(1.0, 0.2, 0.5))
+    model, path = saved_model(tmp_path, temperature=LinearSchedule(1.0, 0.2, 1.0))
     data = read_data(path)  # 600 of 600 steps done: progress remaining 0, T at its end
-    assert data["temperature"] == {":eqsb3:": "LinearSchedule", "start": 1.0, "end": 0.2, "end_fraction": 0.5}
+    assert data["temperature"] == {":eqsb3:": "LinearSchedule", "start": 1.0, "end": 0.2, "end_fraction": 1.0}
     loaded = EQ.load(path)  # no allow_pickle: nothing to unpickle
-    assert isinstance(loaded.temperature, LinearSchedule) and loaded.policy.temperature == pytest.approx(0.2)
-    same_policy(model, loaded)  # the Boltzmann rule (eq. 27) at T = 0.2, as the saved model's
-    # a fresh model of the same schedule starts at 1.0; saved after 150 of 600 steps: 1 - 0.8 x 0.25 / 0.5
+    assert isinstance(loaded.temperature, LinearSchedule)
+    assert loaded.policy.temperature == model.policy.temperature == pytest.approx(0.2, rel=1e-12)
+    same_policy(model, loaded)  # the Boltzmann rule (eq. 27) at that T, as the saved model's
+    # a fresh model of the same schedule starts at 1.0; saved after 150 of 600 steps: 1 - 0.8 x 0.25
     env = make_vec_env(lambda: make_walk(goal=0.6), n_envs=2, seed=0)
-    early = EQ("RBFPolicy", env, temperature=LinearSchedule(1.0, 0.2, 0.5), seed=0)
+    early = EQ("RBFPolicy", env, temperature=LinearSchedule(1.0, 0.2, 1.0), seed=0)
     assert early.policy.temperature == 1.0
     early.learn(600, callback=lambda locals_, _: locals_["self"].num_timesteps < 150)
+    assert early.policy.temperature == pytest.approx(0.8, rel=1e-12)
     early.save(tmp_path / "early.zip")
-    assert EQ.load(tmp_path / "early.zip").policy.temperature == pytest.approx(0.6)
+    assert EQ.load(tmp_path / "early.zip").policy.temperature == pytest.approx(0.8, rel=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -389,6 +389,13 @@ def test_the_self_organization_screen_and_the_mountaincar_pair() -> None:
     assert not fixed["callbacks"]["growth"]["enabled"] and not fixed["callbacks"]["unification"]["enabled"]
     assert grown["callbacks"]["growth"]["enabled"] and grown["callbacks"]["unification"]["enabled"]
     assert fixed["algo"]["policy_kwargs"]["grid"] == [8, 8] == grown["algo"]["policy_kwargs"]["grid"]
+    # the runs of results/classic/: mountaincar_eq's settings before its T schedule, kept by the other groups
+    groups = ["mountaincar_qlearning", "mountaincar_fixed_gaussian", "mountaincar_growth_merge"]
+    for algo in (classic[g]["algo"] for g in [*groups, "mountaincar_growth_merge_value"]):
+        assert (algo["kwargs"]["gamma"], algo["kwargs"]["temperature"]) == (1.0, 0.1)
+        assert algo["policy_kwargs"]["width_scale"] == 1.15
+    assert classic["mountaincar_qlearning"]["algo"]["kwargs"]["learning_rate"] == "lin_0.5"
+    assert classic["mountaincar_eq"]["algo"]["kwargs"]["temperature"] == "lin_2.0_0.1_0.05"
 
 
 def test_dry_run_into_a_pipe_closed_early_prints_no_traceback(tmp_path: Path) -> None:

@@ -10,7 +10,9 @@
 # DQN step costs ~100x an EQ step here); PPO its configs' 100k on MountainCar and Acrobot
 # (the Zoo's 1M is more than this benchmark affords), the Zoo's 100k on CartPole. Every cell is
 # evaluated the same way: greedy mean return over the same 100 episodes (seed 50000) every
-# 5k env steps. Output: runs/compare_classic/.
+# 5k env steps. Output: runs/compare_classic/. The committed run (results/classic/) has
+# mountaincar_eq at its settings before 33d386b; its MountainCar EQ and DQN groups at today's
+# settings, run again in one sweep: results/classic/mountaincar/.
 name: compare_classic
 configs:
   - mountaincar_eq

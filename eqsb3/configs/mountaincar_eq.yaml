@@ -9,7 +9,8 @@
 # on screen seeds 46-57 (both targets on 9 of 12 seeds; without it 7 of 12), then met them on
 # 7 of 12 new seeds (58-69; without it 5 of 12): results/classic/screens/screen_mc9-11. The
 # config before (gamma 1, sigma 1.15 x the cell, alpha lin_0.5, T 0.1) met them on none of
-# the benchmark's 5 seeds (it ends near -125). The benchmark: results/classic/mountaincar/.
+# the benchmark's 5 seeds (it ends near -125). On the benchmark's seeds 0-4 this config meets
+# both on 4 of 5 (seed 0 reaches -110 at 30k), beside DQN in one run: results/classic/mountaincar/.
 # Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
 env:
   id: MountainCar-v0

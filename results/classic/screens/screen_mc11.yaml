@@ -1,0 +1,12 @@
+name: screen_mc11
+configs:
+  - {config: mountaincar_eq, label: mc7, set: {algo.kwargs.gamma: 0.99, algo.policy_kwargs.width_scale: 0.8, algo.kwargs.learning_rate: lin_0.7_0.02_0.3}}
+  - {config: mountaincar_eq, label: mc7_T2_01_005, set: {algo.kwargs.gamma: 0.99, algo.policy_kwargs.width_scale: 0.8, algo.kwargs.learning_rate: lin_0.7_0.02_0.3, algo.kwargs.temperature: lin_2.0_0.1_0.05}}
+seeds: [58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69]
+set:
+  logging.tensorboard: false
+  logging.progress_bar: false
+  callbacks.checkpoint.enabled: false
+plot: true
+report:
+  thresholds: {MountainCar-v0: -110}
