@@ -20,7 +20,7 @@ import yaml
 from eqsb3.report import emit, md_table
 
 REPO = Path(__file__).resolve().parents[1]
-TESTS = ["tests/test_eq.py", "tests/test_exact.py", "tests/test_unification.py", "tests/test_basis.py"]
+TESTS = ["tests/test_eq.py", "tests/test_exact.py", "tests/test_unification.py", "tests/test_basis.py", "tests/test_safe_load.py"]
 
 
 def run_tests() -> tuple[int, list[str], float]:

@@ -59,3 +59,19 @@
                 initial_value=self.initial_value,
   new: |2
                 initial_value=self.initial_value,
+- name: temperature-stale
+  what: a T schedule read before the step's progress update (every draw one step behind)
+  path: eqsb3/eq.py
+  old: |2
+                self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+                if temperature is not None:
+                    self.policy.temperature = temperature(self._current_progress_remaining)
+  new: |2
+                if temperature is not None:
+                    self.policy.temperature = temperature(self._current_progress_remaining)
+                self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+- name: temperature-load
+  what: a loaded model's T schedule restarted at its start, not at the saved progress
+  path: eqsb3/eq.py
+  old: "        return self._temperature_schedule(self._current_progress_remaining)"
+  new: "        return self._temperature_schedule(1.0)"
