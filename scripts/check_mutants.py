@@ -20,7 +20,7 @@ import yaml
 from eqsb3.report import emit, md_table
 
 REPO = Path(__file__).resolve().parents[1]
-TESTS = ["tests/test_eq.py", "tests/test_exact.py", "tests/test_unification.py", "tests/test_basis.py", "tests/test_safe_load.py"]
+TESTS = [f"tests/test_{name}.py" for name in ("eq", "exact", "unification", "basis", "safe_load")]
 
 
 def run_tests() -> tuple[int, list[str], float]:
