@@ -11,8 +11,8 @@
 # (the Zoo's 1M is more than this benchmark affords), the Zoo's 100k on CartPole. Every cell is
 # evaluated the same way: greedy mean return over the same 100 episodes (seed 50000) every
 # 5k env steps. Output: runs/compare_classic/. The committed run (results/classic/) has
-# mountaincar_eq at its settings before 33d386b; its MountainCar EQ and DQN groups at today's
-# settings, run again in one sweep: results/classic/mountaincar/.
+# mountaincar_eq at its settings before 33d386b; MountainCar's EQ, DQN, QR-DQN and PPO at
+# today's settings, run again in one sweep: results/classic/mountaincar/.
 name: compare_classic
 configs:
   - mountaincar_eq

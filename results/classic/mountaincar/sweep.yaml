@@ -18,6 +18,14 @@ configs:
   label: null
   set: {}
   grid: {}
+- config: mountaincar_qrdqn
+  label: null
+  set: {}
+  grid: {}
+- config: mountaincar_ppo
+  label: null
+  set: {}
+  grid: {}
 seeds: [0, 1, 2, 3, 4]
 envs: null
 set: {}
