@@ -526,7 +526,7 @@ class EQ(OffPolicyAlgorithm):
         self.logger.record("eq/n_basis", self.policy.n_basis)
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         if self._temperature_schedule is not None:
-            self.logger.record("train/temperature", self._temperature_now())
+            self.logger.record("train/temperature", self.policy.temperature)  # set after every step
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         super().dump_logs()
 
