@@ -43,7 +43,6 @@ T975 = (
     2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
     2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
 )  # fmt: skip
-Z975 = 1.959963984540054
 RULE_TITLES = {"greedy": "greedy rule (argmax)", "stochastic": "stochastic rule (EQ: Boltzmann, eq. 27)"}
 TRAINING_TAG = "rollout/ep_len_mean"
 THRESHOLD_NOTE = (
@@ -63,8 +62,7 @@ class RunInfo:
 
     def evaluations(self) -> list[dict[str, Any]]:
         """Its ``evaluations.csv`` rows, the last one per (trials, rule), in order (``[]`` without it)."""
-        path = self.run_dir / "evaluations.csv"
-        last = {(r["trials"], r["rule"]): r for r in read_evaluations(path)}
+        last = {(r["trials"], r["rule"]): r for r in read_evaluations(self.run_dir / "evaluations.csv")}
         return [last[k] for k in sorted(k for k in last if k[0] is not None)]
 
 
@@ -86,7 +84,7 @@ def t975(df: int) -> float:
         raise ValueError(f"df must be at least 1, got {df}")
     if df <= len(T975):
         return T975[df - 1]
-    z = Z975
+    z = 1.959963984540054  # the standard normal's 97.5% quantile
     g1, g2 = (z**3 + z) / 4, (5 * z**5 + 16 * z**3 + 3 * z) / 96
     g3 = (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / 384
     return z + g1 / df + g2 / df**2 + g3 / df**3
@@ -156,8 +154,7 @@ def read_scalars(run_dir: Path, tag: str) -> tuple[np.ndarray, np.ndarray]:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     kinds = ("images", "histograms", "tensors", "audio", "compressedHistograms")
-    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0, **dict.fromkeys(kinds, 1)})
-    acc.Reload()
+    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0, **dict.fromkeys(kinds, 1)}).Reload()
     events = acc.Scalars(tag) if tag in acc.Tags().get("scalars", []) else []
     return np.array([e.step for e in events], dtype=np.float64), np.array([e.value for e in events])
 
@@ -196,10 +193,8 @@ def final_table(runs: Sequence[RunInfo], failures: Sequence[dict[str, Any]] = ()
     for group in dict.fromkeys([*groups, *failed]):
         statuses = [r.status for r in groups.get(group, [])]
         head = {k: ", ".join(sorted({str(s.get(k)) for s in statuses})) for k in ("algo", "env")}
-        rows.append(
-            stats_of([final_metrics(s) for s in statuses], group=group, **head)
-            | {"failed": failed.count(group)}
-        )
+        metrics = stats_of([final_metrics(s) for s in statuses], group=group, **head)
+        rows.append(metrics | {"failed": failed.count(group)})
     return rows
 
 
@@ -225,14 +220,9 @@ def markdown_table(rows: Sequence[dict[str, Any]], failures: Sequence[dict[str, 
             steps, success = f"{rule}_mean_steps_to_goal", f"{rule}_success_rate"  # intervals clipped
             cells += [fmt_ci(r, steps, bounds=(0, math.inf)), fmt_ci(r, success, 0, 100, (0, 1))]
         body.append([*cells, fmt_ci(r, "n_basis"), fmt_ci(r, "wall_time_s")])
-    header = [
-        "group",
-        "algo",
-        "runs",
-        "trials",
-        *(h for r in RULES for h in (f"steps to goal, {r}", "success (%)")),
-    ]
-    lines = md_table([*header, "basis functions", "wall time (s)"], body, "lll" + "r" * 7)
+    per_rule = [h for r in RULES for h in (f"steps to goal, {r}", "success (%)")]
+    header = ["group", "algo", "runs", "trials", *per_rule, "basis functions", "wall time (s)"]
+    lines = md_table(header, body, "lll" + "r" * 7)
     lines.append(
         "Each run's final evaluation, mean [95% confidence interval] over the runs (Student's t; success "
         "clipped to [0, 100] %, steps to >= 0); steps to the goal count a failed episode as the time limit."
@@ -427,19 +417,16 @@ def threshold_run(run: RunInfo, threshold: float) -> tuple[list[dict[str, Any]],
     (``None``: never), the last one's return, the final basis count, env steps/s of training
     (the steps this run trained, ``status.json``'s ``timesteps`` less ``timesteps_at_start``, over
     its wall-clock less ``time/eval_time_s``), the wall-clock."""
-    path, s = run.run_dir / "evaluations.csv", run.status
-    rows = [r for r in read_evaluations(path) if r["rule"] == "greedy"]
-    greedy = sorted(rows, key=lambda r: r["timesteps"])
+    s, rows = run.status, read_evaluations(run.run_dir / "evaluations.csv")
+    greedy = sorted((r for r in rows if r["rule"] == "greedy"), key=lambda r: r["timesteps"])
     progress = read_csv(run.run_dir / "progress.csv")
     evaluating = [float(r["time/eval_time_s"]) for r in progress if r.get("time/eval_time_s")]
     wall = float(s.get("wall_time_s") or math.nan)
     training = wall - (evaluating[-1] if evaluating else 0.0)
-    out = {
-        "steps_to_threshold": next((r["timesteps"] for r in greedy if r["mean_reward"] >= threshold), None)
-    }
-    out |= {"last_return": greedy[-1]["mean_reward"] if greedy else None, "n_basis": s.get("n_basis")}
     trained = (s.get("timesteps") or 0) - (s.get("timesteps_at_start") or 0)  # by this run (a resume)
-    out["steps_per_s"] = trained / training if training > 0 else math.nan
+    reached = next((r["timesteps"] for r in greedy if r["mean_reward"] >= threshold), None)
+    out = {"steps_to_threshold": reached, "last_return": greedy[-1]["mean_reward"] if greedy else None}
+    out |= {"n_basis": s.get("n_basis"), "steps_per_s": trained / training if training > 0 else math.nan}
     return greedy, out | {"wall_time_s": wall}
 
 
@@ -616,9 +603,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # the arguments, or the folder's sweep.yaml
         return schema.cli_error(PROG, schema.ConfigError("FOLDER", str(exc)))
     print(outputs.markdown.read_text(), end="")
-    print(
-        f"{PROG}: " + ", ".join(map(str, [outputs.png, outputs.markdown, outputs.csv, *outputs.thresholds]))
-    )
+    print(f"{PROG}:", ", ".join(map(str, [outputs.png, outputs.markdown, outputs.csv, *outputs.thresholds])))
     return 0
 
 
