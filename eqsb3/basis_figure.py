@@ -34,13 +34,10 @@ def plot_basis_allocation(
     1-sigma extent: an ellipse in 2-D (the first two axes), its curve ``B_m(x)`` in 1-D. ``ax``
     None: a new figure; ``action_names``: legend labels (default ``a0, a1, ...``).
     """
-    d = policy.observation_space.shape[0]
+    space, d = policy.observation_space, policy.observation_space.shape[0]
     if ax is None:
-        fig, ax = plt.subplots(figsize=(6, 4.5) if d > 1 else (7, 3.2))
-    else:
-        fig = ax.figure
-    low = np.asarray(policy.grid_bounds[0] if policy.grid_bounds else policy.observation_space.low, float)
-    high = np.asarray(policy.grid_bounds[1] if policy.grid_bounds else policy.observation_space.high, float)
+        _, ax = plt.subplots(figsize=(6, 4.5) if d > 1 else (7, 3.2))
+    low, high = (np.asarray(b, float) for b in policy.grid_bounds or (space.low, space.high))
     if not np.all(np.isfinite(low) & np.isfinite(high)):  # infinite bounds: where the functions are
         sd = np.sqrt(np.einsum("nii->ni", policy.cov_np)) if policy.n_basis else np.ones((1, len(low)))
         mu = policy.mu_np if policy.n_basis else np.zeros((1, len(low)))
@@ -49,31 +46,23 @@ def plot_basis_allocation(
     k = policy.n_actions
     names = list(action_names) if action_names is not None else [f"a{i}" for i in range(k)]
     palette = [plt.get_cmap("tab10")(i % 10) for i in range(k)]
-    cmap = ListedColormap(palette)
     centers = policy.mu_np
     greedy = policy.q_values(centers).argmax(axis=1)
+    labels = list(axis_labels) if axis_labels is not None else [f"x{i}" for i in range(d)]
 
-    background = {
-        "cmap": cmap,
-        "vmin": -0.5,
-        "vmax": k - 0.5,
-        "alpha": 0.25,
-        "origin": "lower",
-        "aspect": "auto",
-    }
+    background = dict(
+        cmap=ListedColormap(palette), vmin=-0.5, vmax=k - 0.5, alpha=0.25, origin="lower", aspect="auto"
+    )
     if d == 1:
         xs = np.linspace(low[0], high[0], 600)[:, None]
-        ax.imshow(
-            policy.q_values(xs).argmax(axis=1)[None, :], extent=(low[0], high[0], 0.0, 1.05), **background
-        )
+        actions = policy.q_values(xs).argmax(axis=1)[None, :]
+        ax.imshow(actions, extent=(low[0], high[0], 0.0, 1.05), **background)
         b, _ = policy.features(xs)
         for m in range(policy.n_basis):
             color = palette[int(greedy[m])]
             ax.plot(xs[:, 0], b[:, m], color=color, lw=2)
             ax.axvline(centers[m, 0], color=color, ls=":", lw=1)
-        ax.set_xlim(low[0], high[0])
-        ax.set_ylim(0, 1.05)
-        ax.set_ylabel("B_m(x)")
+        ax.set(xlim=(low[0], high[0]), ylim=(0, 1.05), ylabel="B_m(x)")
     else:
         n = int(np.clip(np.sqrt(_MAP_EVALUATIONS / max(policy.n_basis, 1)), 41, _GRID))
         g0, g1 = np.linspace(low[0], high[0], n), np.linspace(low[1], high[1], n)
@@ -92,15 +81,11 @@ def plot_basis_allocation(
         # one collection each (not an artist per function: hundreds of functions draw in a blink)
         ax.add_collection(PatchCollection(ellipses, facecolors="none", edgecolors=colors, linewidths=2))
         ax.scatter(centers[:, 0], centers[:, 1], s=49, c=colors, edgecolors="black", linewidths=0.8, zorder=3)
-        ax.set_xlim(low[0], high[0])
-        ax.set_ylim(low[1], high[1])
-    labels = list(axis_labels) if axis_labels is not None else [f"x{i}" for i in range(d)]
+        ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), ylabel=labels[1])
     ax.set_xlabel(labels[0])
-    if d > 1:
-        ax.set_ylabel(labels[1])
     handles = [Patch(facecolor=palette[i], label=names[i]) for i in range(k)]
     legend = {"loc": "center left", "bbox_to_anchor": (1.01, 0.5), "title": "greedy action"}
     ax.legend(handles=handles, fontsize=8, title_fontsize=8, **legend)
     ax.set_title(title or f"{policy.n_basis} basis functions", fontsize=10)
-    fig.tight_layout()
-    return fig
+    ax.figure.tight_layout()
+    return ax.figure
