@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -189,9 +190,8 @@ class PaperTables:
             for trials in range(max(max(b, default=0) for b in g.basis) + 1) if g.initial is not None else ():
                 values = [basis_at(b, trials, g.initial) for b in g.basis]
                 extra = {"min": min(values), "max": max(values), "paper": self.paper_basis.get(trials)}
-                self.basis.append(
-                    stats_of([{"n_basis": v} for v in values], group=g.key, trials=trials) | extra
-                )
+                row = stats_of([{"n_basis": v} for v in values], group=g.key, trials=trials)
+                self.basis.append(row | extra)
             for run, policy in zip(g.runs, g.policies, strict=False):  # the final allocations, by centre
                 mu, sd = policy.mu_np, np.sqrt(np.diagonal(policy.cov_np, axis1=1, axis2=2))
                 greedy, seed = policy.q_values(mu).argmax(axis=1), run.status.get("seed")
@@ -336,9 +336,7 @@ class PaperTables:
                 (low, high), n = task.sides_counts, len(seeds)
                 found = sum(runs_across(p, task.sides, task.sides_counts) for p in patterns)
                 text += f"; {low}-{high} functions, one side to the other (Fig. 7), in {found} of {n} seeds"
-            # the three most common, ties: first seen first
-            common = sorted(dict.fromkeys(patterns), key=lambda p: -patterns.count(p))[:3]
-            common_text = "; ".join(f"{', '.join(p)} ({patterns.count(p)})" for p in common)
+            common_text = "; ".join(f"{', '.join(p)} ({n})" for p, n in Counter(patterns).most_common(3))
             lines.append(f"{text}; greedy actions by centre: {common_text}")
         groups, (metric, label, scale) = self.groups, task.metrics[0]
         conditions = list(dict.fromkeys(r["condition"] for r in self.robustness))
@@ -398,14 +396,10 @@ def report_paper(folders: Sequence[str | Path], out: str | Path, info: dict[str,
     csvs |= {"robustness": robust, "scripted": scripted_rows, "runs": runs}
     for name, rows in csvs.items():
         write_csv(out / f"{name}.csv", rows)
-    written = [
-        *(out / f"{name}.csv" for name in csvs),
-        *figures,
-        plot_robustness(read, out / "robustness.png"),
-    ]
+    figures.append(plot_robustness(read, out / "robustness.png"))
     write_text_atomic(out / "tables.md", "\n".join(lines) + "\n")
     write_json_atomic(out / "manifest.json", {**info, "sweeps": sweeps})
-    return [*written, out / "tables.md", out / "manifest.json"]
+    return [*(out / f"{name}.csv" for name in csvs), *figures, out / "tables.md", out / "manifest.json"]
 
 
 def plot_robustness(read: list[PaperTables], path: Path) -> Path:
@@ -418,18 +412,17 @@ def plot_robustness(read: list[PaperTables], path: Path) -> Path:
         task, sel, by_key = tables.task, tables.robustness, {g.key: g for g in tables.groups}
         (metric, ylabel, scale), (low, high) = task.metrics[0], metric_range(task.metrics[0][0], tables.limit)
         conditions, groups = (list(dict.fromkeys(r[k] for r in sel)) for k in ("condition", "group"))
+        width = 0.8 / len(groups)  # of a bar: the groups side by side fill 0.8 of a condition
         for ax, rule in zip(ax_row, RULES, strict=True):
             for k, g in enumerate(groups):
                 pts = [(c, pick(sel, group=g, condition=cn, rule=rule)) for c, cn in enumerate(conditions)]
-                pts = [(c - 0.4 + 0.8 / len(groups) * (k + 0.5), r) for c, r in pts if r is not None]
+                pts = [(c - 0.4 + width * (k + 0.5), r) for c, r in pts if r is not None]
                 y = np.array([r[metric] for _, r in pts])
                 lo, hi = (
                     np.clip([r[f"{metric}_ci_{s}"] for _, r in pts], low, high) for s in ("low", "high")
                 )
                 err, x = np.clip([y - lo, hi - y], 0, None) * scale, [x for x, _ in pts]
-                ax.bar(
-                    x, y * scale, 0.8 / len(groups), yerr=err, color=by_key[g].color, label=by_key[g].label
-                )
+                ax.bar(x, y * scale, width, yerr=err, color=by_key[g].color, label=by_key[g].label)
             ax.set_xticks(range(len(conditions)), conditions, fontsize=8, rotation=15)
             ax.set(ylabel=ylabel, title=f"{task.title}: {RULE_TITLES[rule]}")
             ax.grid(axis="y", alpha=0.3)
