@@ -37,10 +37,9 @@ def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
 def write_csv(path: Path, rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> None:
     """The one CSV writer: a whole table, written atomically (a growing log: all its rows each time);
     NaN is an empty cell, as None and a missing key are (anything else is written with ``str``)."""
-    if fields is None:
-        fields = list(dict.fromkeys(k for row in rows for k in row))
+    fields = list(dict.fromkeys(k for row in rows for k in row) if fields is None else fields)
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
+    writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
     cells = ({k: "" if isinstance(v, float) and math.isnan(v) else v for k, v in r.items()} for r in rows)
     writer.writerows(cells)

@@ -34,10 +34,8 @@ def make_plan(episodes: int, seeds: int) -> SweepPlan:
     overrides = {"budget.n_episodes": episodes, "callbacks.evaluation.at_trials": points}
     overrides |= {"callbacks.evaluation.n_episodes": 20, "callbacks.checkpoint.enabled": False}
     overrides |= {"callbacks.unification.log_figure": False}
-    configs, seeds_ = ["ball_eq", "ball_qlearning"], list(range(seeds))
-    return sweep_from_dict(
-        {"name": "bench_sweep", "configs": configs, "seeds": seeds_, "set": overrides, "plot": False}
-    )
+    sweep = {"name": "bench_sweep", "configs": ["ball_eq", "ball_qlearning"], "seeds": list(range(seeds))}
+    return sweep_from_dict(sweep | {"set": overrides, "plot": False})
 
 
 def run_mode(mode: str, plan: SweepPlan, log_dir: Path, workers: int) -> dict[str, float | None]:
@@ -120,10 +118,8 @@ def main(argv: list[str] | None = None) -> int:
             times[mode] = time.perf_counter() - start
         for mode, seconds in times.items():
             own = sum(json.loads(p.read_text())["wall_time_s"] for p in (root / mode).glob("**/status.json"))
-            overlap = (
-                f"  (cells' own time {own:5.1f} s, {own / seconds:.2f} at once)" if mode in modes else ""
-            )
-            print(f"  {mode:<26} {seconds:7.1f} s{overlap}")
+            overlap = f"  (cells' own time {own:5.1f} s, {own / seconds:.2f} at once)"
+            print(f"  {mode:<26} {seconds:7.1f} s{overlap if mode in modes else ''}")
     for mode in (m for m in times if m != "sequential"):
         print(f"  speed-up of {mode} over sequential: {times['sequential'] / times[mode]:.2f}x")
     same = all(metrics[m] == metrics["sequential"] for m in modes[1:])

@@ -91,8 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         for name, (build, steps) in builds.items():
             results[name].append(steps_per_second(build, steps))
     wall, cpu = ({name: statistics.median(v[i] for v in vs) for name, vs in results.items()} for i in (0, 1))
-    pairs = {"eq / random": ("eq", "random"), "eq / dqn": ("eq", "dqn"), "eq_x8 / eq": ("eq_x8", "eq")}
-    pairs["random_x8 / random"] = ("random_x8", "random")
+    pairs = {name: name.split(" / ") for name in (*TARGETS, "random_x8 / random")}
     ratios = {name: (wall[a] / wall[b], cpu[a] / cpu[b]) for name, (a, b) in pairs.items()}
     own = [1e6 * (1.0 / med["eq_no_merge"] - 1.0 / med["eq_no_callback"]) for med in (wall, cpu)]
     plain_us, update_us = callback_parts(vec())
@@ -112,15 +111,10 @@ def main(argv: list[str] | None = None) -> int:
         "of `S` (eq. 18, 16 functions) on a rewarded one",
         "",
     ]
-    body = [
-        [
-            n,
-            f"{w:.2f}",
-            f"{c:.2f}",
-            *((f">= {TARGETS[n]:g}", "yes" if w >= TARGETS[n] else "NO") if n in TARGETS else ("-", "-")),
-        ]
-        for n, (w, c) in ratios.items()
-    ]
+    body = []
+    for n, (w, c) in ratios.items():
+        target = (f">= {TARGETS[n]:g}", "yes" if w >= TARGETS[n] else "NO") if n in TARGETS else ("-", "-")
+        body.append([n, f"{w:.2f}", f"{c:.2f}", *target])
     lines += md_table(["ratio", "wall", "CPU", "target", "met (wall)"], body, "lrrrc")[:-1]
     emit(lines, args.output)
     return 0

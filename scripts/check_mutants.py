@@ -57,11 +57,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append((m, "caught" if failed else f"SURVIVED (exit {code})", failed))
         print(f"{m['name']}: {len(failed)} failing tests ({seconds:.0f} s)", flush=True)
     tests = ", ".join(f"`{t}`" for t in TESTS)
-    lines = ["# Mutants of the package against the tests", ""]
-    lines += [
-        f"Command: `python scripts/check_mutants.py --output results/mutants.md`; tests run: {tests}",
-        "",
-    ]
+    command = f"Command: `python scripts/check_mutants.py --output results/mutants.md`; tests run: {tests}"
+    lines = ["# Mutants of the package against the tests", "", command, ""]
     body = []
     for m, outcome, failed in rows:
         failing = "<br>".join(f"`{t.split('/')[-1]}`" for t in failed) or "-"

@@ -51,9 +51,8 @@ def run(args: tuple[str, int, int]) -> tuple[str, int, list[tuple[float, float, 
     env = make_vec_env("eqsb3/BallChase-v0", n_envs=1, seed=seed)
     model = EQ("RBFPolicy", env, learning_rate=0.25, gamma=0.99, temperature=0.1, seed=seed)
     xs = np.linspace(-1, 1, 21)
-    cb = MeasuringUnification(
-        np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2), weight_rule=rule
-    )
+    probe = np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2)
+    cb = MeasuringUnification(probe, weight_rule=rule)
     model.learn(10**8, callback=CallbackList([cb, StopTrainingOnMaxEpisodes(trials)]))
     return rule, seed, cb.records
 
@@ -79,12 +78,11 @@ def main(argv: list[str] | None = None) -> int:
             f"{statistics.median(du):.3f}",
         ]
         body.append([rule, str(len(rec)), *(stats if rec else ["", "", ""])])
-    lines = [
-        f"# Eq. 23 readings: policy change per merge (ball task, {args.seeds} seeds x {args.trials} trials)",
-        "",
-    ]
+    title = (
+        f"# Eq. 23 readings: policy change per merge (ball task, {args.seeds} seeds x {args.trials} trials)"
+    )
     header = ["weight rule", "merges", "greedy agreement", "Boltzmann TV", "max dU at mu_new (median)"]
-    emit(lines + md_table(header, body, "lrrrr")[:-1], args.output)
+    emit([title, "", *md_table(header, body, "lrrrr")[:-1]], args.output)
     return 0
 
 
