@@ -392,7 +392,7 @@ def fmt_ci(
     bounds: tuple[float, float] = (-math.inf, math.inf),
     missing: str = "-",
 ) -> str:
-    """``mean [low, high]`` of a row of :func:`stats_row` columns, the interval clipped to ``bounds``."""
+    """``mean [low, high]`` of a row of :func:`stats_of` columns, the interval clipped to ``bounds``."""
     if row is None or math.isnan(row.get(metric, math.nan)):
         return missing
     lo, hi = max(row[f"{metric}_ci_low"], bounds[0]) * scale, min(row[f"{metric}_ci_high"], bounds[1]) * scale
