@@ -149,8 +149,9 @@ def check_grid(grid: dict[str, Any], where: str) -> None:
             raise ConfigError(f"{where}.{key}", f"expected distinct values, found {values!r}")
 
 
-def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
-    """Check the structure of a sweep config (the cells: :func:`plan_sweep`); :class:`ConfigError` if bad."""
+def sweep_from_dict(data: dict[str, Any], name: str | None = None, source: Path | None = None) -> SweepPlan:
+    """Build and validate a sweep from plain data (what a sweep YAML file holds): its structure here, its
+    cells in :func:`plan_sweep` (:class:`ConfigError` on the first problem)."""
     if not isinstance(data, dict):
         raise ConfigError("config", f"expected a mapping, found {schema.describe_value(data)}")
     training = [k for k in TRAINING_KEYS if k in data]
@@ -186,7 +187,7 @@ def parse_sweep(data: dict[str, Any], name: str | None = None) -> SweepConfig:
             schema.check_folder_name(f"envs[{i}].label", env.label)
         mapping_overrides({f"env.kwargs.{k}": v for k, v in env.kwargs.items()}, f"envs[{i}]")
     check_grid(spec.grid, "grid")
-    return spec
+    return plan_sweep(spec, source=source)
 
 
 def resolve_config(text: str, key: str, base_dir: Path | None = None) -> Path:
@@ -216,9 +217,17 @@ def env_label(env: EnvChoice) -> str:
 def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
     """Expand a sweep config into its cells, each validated like the trainer does (:class:`ConfigError`)."""
     common = mapping_overrides(spec.set, "set")
-    envs: list[EnvChoice | None] = list(spec.envs) if spec.envs else [None]
-    # One piece per cell group: (entry index, entry, data, label, entry set, env set, env part, grid set)
-    pieces: list[tuple[Any, ...]] = []
+    envs = spec.envs or [EnvChoice()]  # no env axis: one choice that changes nothing
+    # A grid key is part of the group names where it takes more than one value (by its last
+    # part, unless that is ambiguous).
+    values_of: dict[str, set[str]] = collections.defaultdict(set)
+    for entry in spec.configs:
+        for key, values in {**spec.grid, **entry.grid}.items():
+            values_of[key] |= {schema.format_override(key, v) for v in values}
+    varying = [k for k in values_of if len(values_of[k]) > 1]
+    last = collections.Counter(k.rsplit(".", 1)[-1] for k in varying)
+    short_names = {k: k.rsplit(".", 1)[-1] if last[k.rsplit(".", 1)[-1]] == 1 else k for k in varying}
+    groups: list[tuple[Any, ...]] = []  # (name, identity, entry index, entry, label, data, overrides)
     for i, entry in enumerate(spec.configs):
         path = resolve_config(entry.config, f"configs[{i}].config", source.parent if source else None)
         data = schema.read_yaml(path, key=f"configs[{i}].config")
@@ -227,48 +236,28 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
         except ConfigError as exc:
             raise ConfigError(exc.key, f"{exc.message} [in {entry.config}]") from None
         entry_set, grid = mapping_overrides(entry.set, f"configs[{i}].set"), {**spec.grid, **entry.grid}
+        label = entry.label or own_name or path.stem
         for env in envs:
-            env_set = (
-                [schema.format_override("env.id", env.id)] if env is not None and env.id is not None else []
-            )
-            env_set += [
-                schema.format_override(f"env.kwargs.{k}", v) for k, v in (env.kwargs if env else {}).items()
-            ]
-            env_part = env_label(env) if len(envs) > 1 and env is not None else None
+            env_set = [schema.format_override("env.id", env.id)] if env.id is not None else []
+            env_set += [schema.format_override(f"env.kwargs.{k}", v) for k, v in env.kwargs.items()]
+            env_part = [env_label(env)] if len(envs) > 1 else []
             for values in itertools.product(*grid.values()):
-                pairs = zip(grid, values, strict=True)
-                grid_set = [(k, schema.format_override(k, v), short_text(v)) for k, v in pairs]
-                label = entry.label or own_name or path.stem
-                pieces.append((i, entry, data, label, entry_set, env_set, env_part, grid_set))
-    # A grid key is part of the group names where it takes more than one value (by its last
-    # part, unless that is ambiguous).
-    values_of: dict[str, set[str]] = collections.defaultdict(set)
-    for piece in pieces:
-        for key, text, _ in piece[7]:
-            values_of[key].add(text)
-    varying = [k for k in values_of if len(values_of[k]) > 1]
-    last = collections.Counter(k.rsplit(".", 1)[-1] for k in varying)
-    short_names = {k: k.rsplit(".", 1)[-1] if last[k.rsplit(".", 1)[-1]] == 1 else k for k in varying}
-    names = []
-    for p in pieces:
-        varied = [f"{short_names[k]}={v}" for k, _, v in p[7] if k in short_names]
-        names.append(",".join([p[3], *filter(None, p[6:7]), *varied]))
-    identities = [json.dumps([p[1].config, p[4], p[5], [t for _, t, _ in p[7]]]) for p in pieces]
-    sharing: dict[str, set[str]] = collections.defaultdict(set)
-    for name, identity in zip(names, identities, strict=True):
-        sharing[name].add(identity)
+                pairs = list(zip(grid, values, strict=True))
+                grid_set = [schema.format_override(k, v) for k, v in pairs]
+                shown = [f"{short_names[k]}={short_text(v)}" for k, v in pairs if k in short_names]
+                identity = json.dumps([entry.config, entry_set, env_set, grid_set])
+                name = ",".join([label, *env_part, *shown])
+                groups.append((name, identity, i, entry, label, data, [*entry_set, *env_set, *grid_set]))
+    identities = collections.Counter(name for name, _ in {g[:2] for g in groups})  # of each group name
     cells: list[Cell] = []
     seen: dict[str, int] = {}
-    for name, identity, (index, entry, data, label, entry_set, env_set, _, grid_set) in zip(
-        names, identities, pieces, strict=True
-    ):
-        if len(sharing[name]) > 1 or len(name) > 120:  # a short hash keeps group names apart
+    for name, identity, index, entry, label, data, varied in groups:
+        if identities[name] > 1 or len(name) > 120:  # a short hash keeps group names apart
             name = f"{name[:100]},{hashlib.sha1(identity.encode()).hexdigest()[:8]}"
         if name in seen:
             message = f"expected distinct cells, found {name!r} twice (configs[{seen[name]}] is the same)"
             raise ConfigError(f"configs[{index}]", message)
         seen[name] = index
-        varied = [*entry_set, *env_set, *(t for _, t, _ in grid_set)]
         overrides = [*common, *varied, *spec.overrides, "logging.progress_bar=false"]
         for seed in spec.seeds:
             key = f"{name}/seed{seed}"
@@ -287,11 +276,6 @@ def plan_sweep(spec: SweepConfig, source: Path | None = None) -> SweepPlan:
             expected = f"expected the env id of a cell ({', '.join(envs)})"
             raise ConfigError(f"report.thresholds.{env}", f"{expected}, found another")
     return SweepPlan(name=str(spec.name), spec=spec, cells=cells, source=source)
-
-
-def sweep_from_dict(data: dict[str, Any], name: str | None = None, source: Path | None = None) -> SweepPlan:
-    """Build and validate a sweep from plain data (what a sweep YAML file holds)."""
-    return plan_sweep(parse_sweep(data, name=name), source=source)
 
 
 def read_tool_config(
