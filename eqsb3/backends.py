@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import contextlib
+import functools
 import importlib
 import multiprocessing
 import os
@@ -42,9 +43,9 @@ class Job:
 
 @dataclass
 class Outcome:
-    """How a job ended: ``ok`` (``value``: what it returned), ``failed``, ``interrupted`` or ``cancelled``."""
+    """How a job ended: ``ok`` (``value``: what it returned), ``failed`` or ``interrupted``."""
 
-    status: Literal["ok", "failed", "interrupted", "cancelled"]
+    status: Literal["ok", "failed", "interrupted"]
     value: Any = None
     error: str | None = None
     traceback: str | None = None
@@ -80,8 +81,8 @@ def drive(
     jobs: Iterable[Job],
     on_done: Callable[[Job, Outcome], None],
     limit: int | None,
-    submit: Callable[[Job], Any],
-    wait: Callable[[list[Any]], Iterable[Any]],
+    submit: Callable[[Callable[..., Any], tuple[Any, ...]], Any],
+    wait: Callable[[list[Any]], tuple[Iterable[Any], Any]],
     settle: Callable[[Any], Outcome],
     interrupt: Callable[[list[Any]], None],
 ) -> bool:
@@ -92,11 +93,11 @@ def drive(
     source, running, interrupted = iter(jobs), {}, False
     while True:
         while not interrupted and (limit is None or len(running) < limit) and (job := next(source, None)):
-            running[submit(job)] = job
+            running[submit(job.fn, job.args)] = job
         if not running:
             return interrupted
         try:
-            done = wait(list(running))
+            done = wait(list(running))[0]
         except KeyboardInterrupt:
             if not interrupted:  # a second Ctrl-C just waits on
                 interrupt(list(running))
@@ -118,9 +119,9 @@ def run_local(
         ctx = multiprocessing.get_context("spawn")
     pools: dict[concurrent.futures.Future[Outcome], concurrent.futures.ProcessPoolExecutor] = {}
 
-    def submit(job: Job) -> concurrent.futures.Future[Outcome]:
+    def submit(fn: Callable[..., Any], args: tuple[Any, ...]) -> concurrent.futures.Future[Outcome]:
         pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx, initializer=init_worker)
-        future = pool.submit(call_job, job.fn, job.args)
+        future = pool.submit(call_job, fn, args)
         pools[future] = pool
         return future
 
@@ -138,9 +139,7 @@ def run_local(
             with contextlib.suppress(OSError, TypeError):
                 os.kill(child.pid, signal.SIGINT)  # type: ignore[arg-type]
 
-    def wait(futures: list[Any]) -> Iterable[Any]:
-        return concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED)[0]
-
+    wait = functools.partial(concurrent.futures.wait, return_when=concurrent.futures.FIRST_COMPLETED)
     try:
         return drive(jobs, on_done, max_workers or default_workers(), submit, wait, settle, interrupt)
     finally:
@@ -225,8 +224,7 @@ def run_ray(
                 with contextlib.suppress(Exception):
                     ray.cancel(ref)
 
-        submit, wait = (lambda job: task.remote(job.fn, job.args)), (lambda refs: ray.wait(refs)[0])
-        return drive(jobs, on_done, limit, submit, wait, settle, interrupt)
+        return drive(jobs, on_done, limit, task.remote, ray.wait, settle, interrupt)
     finally:
         if own:
             ray.shutdown()
