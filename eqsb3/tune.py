@@ -50,6 +50,13 @@ class ParamSpace:
     log: bool = False
     choices: list[Any] | None = None
 
+    def distribution(self, dist: Any) -> Any:
+        """Its distribution from ``optuna.distributions`` (``dist``)."""
+        if self.type == "categorical":
+            return dist.CategoricalDistribution(list(self.choices or []))
+        cls, cast = (dist.IntDistribution, int) if self.type == "int" else (dist.FloatDistribution, float)
+        return cls(cast(self.low or 0), cast(self.high or 0), log=self.log)
+
 
 @dataclass
 class ObjectiveConfig:
@@ -255,19 +262,6 @@ def load_tune(
 
 
 # ----------------------------------------------------------------------------- search
-def distributions(space: dict[str, ParamSpace]) -> dict[str, Any]:
-    """The Optuna distributions of a search space."""
-    dist = import_extra("optuna", TUNING).distributions
-    out: dict[str, Any] = {}
-    for key, p in space.items():
-        if p.type == "categorical":
-            out[key] = dist.CategoricalDistribution(list(p.choices or []))
-        else:
-            cls, cast = (dist.IntDistribution, int) if p.type == "int" else (dist.FloatDistribution, float)
-            out[key] = cls(cast(p.low or 0), cast(p.high or 0), log=p.log)
-    return out
-
-
 def search(
     plan: TunePlan, tune_dir: Path, backend: str, address: str | None, max_concurrent: int | None, say: Any
 ) -> tuple[list[dict[str, Any]], bool]:
@@ -277,7 +271,8 @@ def search(
     seed, startup = plan.spec.sampler.seed, plan.spec.sampler.n_startup_trials
     sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=startup, constant_liar=True)
     study = optuna.create_study(direction="minimize", sampler=sampler)
-    dists, n_total = distributions(plan.space), plan.spec.n_trials
+    dists = {key: p.distribution(optuna.distributions) for key, p in plan.space.items()}
+    n_total = plan.spec.n_trials
     asked: dict[str, Any] = {}
     rows: dict[str, dict[str, Any]] = {}
 
