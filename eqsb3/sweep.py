@@ -348,11 +348,9 @@ def find_completed(sweep_dir: Path, cell: Cell) -> Path | None:
         status = read_json(run_dir / "status.json")
         if not status or status.get("status") != "completed" or status.get("seed") != cell.seed:
             continue
-        try:
+        with contextlib.suppress(ConfigError):
             if dataclasses.asdict(from_dict(schema.read_yaml(run_dir / "config.yaml"))) == cell.config:
                 return run_dir
-        except ConfigError:
-            continue
     return None
 
 
@@ -464,7 +462,7 @@ def locked_sweep(
             record.update(outcome.value)
         else:
             record.update(status=outcome.status, error=outcome.error, traceback=outcome.traceback)
-            runs = run_dirs_of(sweep_dir, cell.group, cell.seed) if outcome.status != "cancelled" else []
+            runs = run_dirs_of(sweep_dir, cell.group, cell.seed)
             if runs and runs[-1].stat().st_mtime >= started:  # the run folder it left
                 record.update({k: v for k, v in record_from_run(runs[-1]).items() if k != "status"})
         finished += 1
@@ -566,9 +564,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ConfigError("--name", f"expected one --config with it, found {len(args.config)}")
             plans = [load_sweep(c, overrides=args.set, seeds=args.seed, name=args.name) for c in args.config]
             for plan in plans if args.dry_run else []:
-                sweep_dir = Path(args.log_dir) / plan.name
                 for cell in plan.cells:
-                    found = find_completed(sweep_dir, cell) if sweep_dir.is_dir() else None
+                    found = find_completed(Path(args.log_dir) / plan.name, cell)
                     state = f"done: {found}" if found is not None else "to run"
                     algo, overrides = cell.config["algo"]["name"], "; ".join(cell.overrides) or "-"
                     key = f"{plan.name}/{cell.key}" if len(plans) > 1 else cell.key
@@ -577,11 +574,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return 0
             out, plot = paper_out(plans, args), False if args.no_plot else None
             for plan in plans:
-                done.append(
-                    run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
-                )
-                status = max(status, done[-1].exit_status)
-                if done[-1].interrupted:
+                result = run_sweep(plan, args.log_dir, args.backend, args.address, args.max_concurrent, plot)
+                done.append(result)
+                status = max(status, result.exit_status)
+                if result.interrupted:
                     print(f"{PROG}: interrupted", file=sys.stderr)
                     return status
             if out is not None:
