@@ -110,8 +110,7 @@ def drive(
 def run_local(
     jobs: Iterable[Job], on_done: Callable[[Job, Outcome], None], max_workers: int | None = None
 ) -> bool:
-    """Run jobs each in a worker process of its own (a ``ProcessPoolExecutor`` of one), so that a
-    worker killed by the OS fails its own job only (see :func:`drive`)."""
+    """Run jobs on the ``local`` backend (the module's docstring says how; see :func:`drive`)."""
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["eqsb3.train"])  # workers start fast

@@ -265,7 +265,7 @@ def load_tune(
 def search(
     plan: TunePlan, tune_dir: Path, backend: str, address: str | None, max_concurrent: int | None, say: Any
 ) -> tuple[list[dict[str, Any]], bool]:
-    """Optuna's ask-and-tell (TPE, ``constant_liar``), the trials run on a backend of :mod:`eqsb3.sweep`."""
+    """Optuna's ask-and-tell (TPE, ``constant_liar``), the trials run on :mod:`eqsb3.backends`."""
     optuna = import_extra("optuna", TUNING)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     seed, startup = plan.spec.sampler.seed, plan.spec.sampler.n_startup_trials
