@@ -199,24 +199,18 @@ def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
     config = build(Config, data, "")
     if config.name is None:
         config.name = name or DEFAULT_CONFIG
-    _check_values(config)
-    return config
-
-
-def _check_values(config: Config) -> None:
-    """Range checks that the types alone cannot express."""
+    # range checks that the types alone cannot express
     check_folder_name("name", config.name)
     if config.budget.n_timesteps is None and config.budget.n_episodes is None:
         raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
     check_seeds("seeds", config.seeds)
-    ev = config.callbacks.evaluation
-    if not ev.rules or len(set(ev.rules)) != len(ev.rules):
-        raise ConfigError(
-            "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
-        )
-    uni = config.callbacks.unification
-    if not 0.0 <= uni.beta <= 1.0:
-        raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")
+    rules = config.callbacks.evaluation.rules
+    if not rules or len(set(rules)) != len(rules):
+        raise ConfigError("callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {rules}")
+    beta = config.callbacks.unification.beta
+    if not 0.0 <= beta <= 1.0:
+        raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {beta}")
+    return config
 
 
 # ----------------------------------------------------------------------------- files
@@ -251,8 +245,7 @@ def load_config(
 ) -> Config:
     """Load a config file (None: ``ball_eq``, or with ``resume`` the config.yaml of the checkpoint's
     run), apply ``--set``, ``--seed`` and ``--resume``, check its structure (raises :class:`ConfigError`)."""
-    from_run = path_or_name is None and resume is not None
-    path = run_config_of(resume) if from_run and resume is not None else find_config(path_or_name)
+    path = find_config(path_or_name) if path_or_name is not None or resume is None else run_config_of(resume)
     data = read_yaml(path)
     for key, tool in (("configs", "eqsb3.sweep"), ("space", "eqsb3.tune")):
         if key in data:
@@ -357,9 +350,8 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
         return aliases[name]
     if ":" in name:
         return import_object(name, "algo.policy")
-    expected = (
-        f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class{suggest(name, list(aliases))}"
-    )
+    hint = suggest(name, list(aliases))
+    expected = f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class{hint}"
     raise ConfigError("algo.policy", f"{expected}, found {name!r}")
 
 
