@@ -219,8 +219,7 @@ def build_model(config: Config, env: VecEnv, seed: int) -> tuple[BaseAlgorithm, 
         if "spaces do not match" in str(exc):  # a model of another env: not a damaged file
             expected = f"values {algo_cls.__name__} accepts, found an error"
         raise ConfigError("resume", f"expected {expected}: {one_line(exc)}") from None
-    # fresh draws (env placements, actions) seeded from (seed, steps done); this also seeds the
-    # env's next reset, which the first learn() call makes
+    # this also seeds the env's next reset, which the first learn() call makes
     model.set_random_seed(resume_seed(seed, model.num_timesteps))
     buffer = sidecar(checkpoint, "replay_buffer_", "pkl")
     if buffer.is_file() and hasattr(model, "load_replay_buffer"):
@@ -246,7 +245,7 @@ def build_callbacks(
         if grow.enabled:
             grow_kwargs = {k: v for k, v in dataclasses.asdict(grow).items() if k != "enabled"}
             kwargs["growth"] = construct("callbacks.growth", "Growth", Growth, **grow_kwargs)
-        unification = construct(
+        unification = named["unification"] = construct(
             "callbacks.unification", "UnificationCallback", UnificationCallback, merge=uni.enabled, **kwargs
         )
         if checkpoint is not None and (state := sidecar(checkpoint, "unification_", "npz")).is_file():
@@ -256,7 +255,6 @@ def build_callbacks(
                 expected = "expected a readable unification state"
                 raise ConfigError("resume", f"{expected}, found {state}: {one_line(exc)}") from None
         callbacks.append(unification)
-        named["unification"] = unification
     counter = named["counter"] = TrialCounter(initial_trials)
     callbacks.append(counter)
     ev = config.callbacks.evaluation
@@ -267,11 +265,10 @@ def build_callbacks(
         common = {"rules": ev.rules, "seed": ev.seed}
         when = {"at_trials": ev.at_trials, "every_steps": ev.every_steps, "final": ev.final}
         csv = run_dir / "evaluations.csv"
-        evaluation = TrialEvalCallback(
+        evaluation = named["evaluation"] = TrialEvalCallback(
             eval_env, n_eval_episodes=ev.n_episodes, csv_path=csv, **when, **common, **start_of
         )
         callbacks.append(evaluation)
-        named["evaluation"] = evaluation
         if ev.conditions:
             robust = {"env_id": config.env.id, "env_kwargs": config.env.kwargs, "conditions": ev.conditions}
             robust |= {"n_episodes": ev.n_episodes, "n_envs": ev.n_envs, **common}
@@ -409,9 +406,8 @@ def _finish(
     final = {}
     for rule, r in result.evaluations.items():
         row = r.row(result.evaluated_after, evaluation.last_eval_timesteps)  # type: ignore[union-attr]
-        final[rule] = {k: row[k] for k in FINAL_KEYS} | {
-            "success_rate": None if math.isnan(r.success_rate) else r.success_rate
-        }
+        final[rule] = {k: row[k] for k in FINAL_KEYS}
+        final[rule]["success_rate"] = None if math.isnan(r.success_rate) else r.success_rate
     extra = {"final_evaluation": final, "n_basis": result.n_basis, **first}
     _write_status(run_dir, status, config, seed, model, result.trials, started, **extra)
     result.wall_time = time.time() - started
