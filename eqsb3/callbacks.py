@@ -200,7 +200,6 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         self.n_trials = initial_trials
         self._next_target = bisect.bisect_right(self.at_trials, initial_trials)  # at_trials[:i] are done
         self._pending = False
-        self._next_step_eval: int | None = None
         self.last_eval_timesteps: int | None = None
         self.eval_time_s = 0.0  # seconds spent evaluating (``time/eval_time_s``: training speed without it)
         self.last_results: dict[str, EvaluationResult] = {}
@@ -209,8 +208,7 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
     def _init_callback(self) -> None:  # not EvalCallback's: it warns on subproc vs dummy envs
         if self.csv_path is not None:
             self.csv_path.parent.mkdir(parents=True, exist_ok=True)
-        if self.every_steps:
-            self._next_step_eval = (self.model.num_timesteps // self.every_steps + 1) * self.every_steps
+        self._periods_done = self.model.num_timesteps // self.every_steps if self.every_steps else 0
 
     def _on_step(self) -> bool:
         due = self._pending
@@ -218,8 +216,8 @@ class TrialEvalCallback(TrialCounterMixin, EvalCallback):
         if self._count_trials() and bisect.bisect_right(self.at_trials, self.n_trials) > self._next_target:
             self._next_target = bisect.bisect_right(self.at_trials, self.n_trials)
             self._pending = True
-        if self._next_step_eval is not None and self.num_timesteps >= self._next_step_eval:
-            self._next_step_eval = (self.num_timesteps // self.every_steps + 1) * self.every_steps  # type: ignore[operator]
+        if self.every_steps and self.num_timesteps // self.every_steps > self._periods_done:
+            self._periods_done = self.num_timesteps // self.every_steps
             due = True
         if due:
             self.evaluate_now()
