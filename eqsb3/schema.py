@@ -208,13 +208,12 @@ def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
 class YamlDumper(yaml.SafeDumper):
     """YAML in block style, except lists of scalars, which stay on one line (``[4, 4]``)."""
 
+    def represent_list(self, data: list[Any]) -> yaml.Node:
+        flow = all(not isinstance(item, (list, dict)) for item in data)
+        return self.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
 
-def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
-    flow = all(not isinstance(item, (list, dict)) for item in data)
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
 
-
-YamlDumper.add_representer(list, _represent_list)
+YamlDumper.add_representer(list, YamlDumper.represent_list)
 
 
 def dump_yaml(data: dict[str, Any], header: str = "") -> str:
