@@ -152,8 +152,7 @@ class TrialProgressBarCallback(TrialCounterMixin, ProgressBarCallback):
         self.pbar = sb3_callbacks.tqdm(total=self.total_trials - self.n_trials, unit="trial")
 
     def _on_step(self) -> bool:
-        done = self._count_trials()
-        if done:
+        if done := self._count_trials():
             self.pbar.update(done)
         return True
 

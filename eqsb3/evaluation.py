@@ -211,10 +211,9 @@ def evaluate_conditions(
     for name, kwargs in {"nominal": {}, **conditions}.items():
         env = make_vec_env(env_id, n_envs, seed, env_kwargs={**env_kwargs, **kwargs})
         try:
-            for result in (evaluate(model, env, n_episodes, rule, seed) for rule in rules):
-                rows.append(
-                    {"condition": name, "env_kwargs": json.dumps(kwargs), **result.row(trials, timesteps)}
-                )
+            for rule in rules:
+                row = evaluate(model, env, n_episodes, rule, seed).row(trials, timesteps)
+                rows.append({"condition": name, "env_kwargs": json.dumps(kwargs), **row})
         finally:
             env.close()
     return rows
