@@ -10,15 +10,12 @@ one line, ``<key>: expected ..., found ...``.
 from __future__ import annotations
 
 import copy
-import dataclasses
-import importlib
 import importlib.resources
 import inspect
-import typing
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, get_type_hints
 
 import gymnasium as gym
 from gymnasium.envs.registration import registry
@@ -260,7 +257,7 @@ def load_config(
 
 def dump_config(config: Config, header: str = "") -> str:
     """The config as YAML text that :func:`load_config` reads back to an equal config."""
-    return dump_yaml(dataclasses.asdict(config), header)
+    return dump_yaml(asdict(config), header)
 
 
 # ----------------------------------------------------------------------------- resume paths
@@ -456,7 +453,7 @@ def check_config(config: Config) -> Config:
             convert(value, tp, f"algo.kwargs.{name}")
     if (normalize := vec_normalize_kwargs(config)) is not None:
         _check_kwargs("env.normalize", VecNormalize, normalize, skip=("venv",))
-        hints = typing.get_type_hints(VecNormalize.__init__)
+        hints = get_type_hints(VecNormalize.__init__)
         normalize = {k: convert(v, hints.get(k, Any), f"env.normalize.{k}") for k, v in normalize.items()}
         if issubclass(algo_cls, EQ) and normalize.get("norm_obs", True):
             found = "found norm_obs (EQ's basis covers the raw observation space)"

@@ -16,10 +16,9 @@ import difflib
 import os
 import sys
 import types
-import typing
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, NoReturn, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, NoReturn, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
@@ -159,7 +158,7 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
     (raises :class:`ConfigError` on an unknown key or a value of the wrong type)."""
     if not isinstance(data, dict):
         raise ConfigError(prefix or "config", f"expected a mapping, found {describe_value(data)}")
-    hints = typing.get_type_hints(cls, include_extras=True)
+    hints = get_type_hints(cls, include_extras=True)
     names = [f.name for f in dataclasses.fields(cls)]
     kwargs = {}
     for key, value in data.items():
