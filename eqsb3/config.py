@@ -10,15 +10,12 @@ one line, ``<key>: expected ..., found ...``.
 from __future__ import annotations
 
 import copy
-import dataclasses
-import importlib
 import importlib.resources
 import inspect
-import typing
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, get_type_hints
 
 import gymnasium as gym
 from gymnasium.envs.registration import registry
@@ -199,24 +196,18 @@ def from_dict(data: dict[str, Any], name: str | None = None) -> Config:
     config = build(Config, data, "")
     if config.name is None:
         config.name = name or DEFAULT_CONFIG
-    _check_values(config)
-    return config
-
-
-def _check_values(config: Config) -> None:
-    """Range checks that the types alone cannot express."""
+    # range checks that the types alone cannot express
     check_folder_name("name", config.name)
     if config.budget.n_timesteps is None and config.budget.n_episodes is None:
         raise ConfigError("budget", "expected n_timesteps or n_episodes (or both), found neither")
     check_seeds("seeds", config.seeds)
-    ev = config.callbacks.evaluation
-    if not ev.rules or len(set(ev.rules)) != len(ev.rules):
-        raise ConfigError(
-            "callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {ev.rules}"
-        )
-    uni = config.callbacks.unification
-    if not 0.0 <= uni.beta <= 1.0:
-        raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {uni.beta}")
+    rules = config.callbacks.evaluation.rules
+    if not rules or len(set(rules)) != len(rules):
+        raise ConfigError("callbacks.evaluation.rules", f"expected greedy and/or stochastic, found {rules}")
+    beta = config.callbacks.unification.beta
+    if not 0.0 <= beta <= 1.0:
+        raise ConfigError("callbacks.unification.beta", f"expected a number in [0, 1], found {beta}")
+    return config
 
 
 # ----------------------------------------------------------------------------- files
@@ -251,8 +242,7 @@ def load_config(
 ) -> Config:
     """Load a config file (None: ``ball_eq``, or with ``resume`` the config.yaml of the checkpoint's
     run), apply ``--set``, ``--seed`` and ``--resume``, check its structure (raises :class:`ConfigError`)."""
-    from_run = path_or_name is None and resume is not None
-    path = run_config_of(resume) if from_run and resume is not None else find_config(path_or_name)
+    path = find_config(path_or_name) if path_or_name is not None or resume is None else run_config_of(resume)
     data = read_yaml(path)
     for key, tool in (("configs", "eqsb3.sweep"), ("space", "eqsb3.tune")):
         if key in data:
@@ -267,7 +257,7 @@ def load_config(
 
 def dump_config(config: Config, header: str = "") -> str:
     """The config as YAML text that :func:`load_config` reads back to an equal config."""
-    return dump_yaml(dataclasses.asdict(config), header)
+    return dump_yaml(asdict(config), header)
 
 
 # ----------------------------------------------------------------------------- resume paths
@@ -357,9 +347,8 @@ def resolve_policy(algo_cls: type[BaseAlgorithm], name: str) -> type:
         return aliases[name]
     if ":" in name:
         return import_object(name, "algo.policy")
-    expected = (
-        f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class{suggest(name, list(aliases))}"
-    )
+    hint = suggest(name, list(aliases))
+    expected = f"expected one of {', '.join(aliases) or 'no aliases'} or module:Class{hint}"
     raise ConfigError("algo.policy", f"{expected}, found {name!r}")
 
 
@@ -464,7 +453,7 @@ def check_config(config: Config) -> Config:
             convert(value, tp, f"algo.kwargs.{name}")
     if (normalize := vec_normalize_kwargs(config)) is not None:
         _check_kwargs("env.normalize", VecNormalize, normalize, skip=("venv",))
-        hints = typing.get_type_hints(VecNormalize.__init__)
+        hints = get_type_hints(VecNormalize.__init__)
         normalize = {k: convert(v, hints.get(k, Any), f"env.normalize.{k}") for k, v in normalize.items()}
         if issubclass(algo_cls, EQ) and normalize.get("norm_obs", True):
             found = "found norm_obs (EQ's basis covers the raw observation space)"

@@ -16,10 +16,9 @@ import difflib
 import os
 import sys
 import types
-import typing
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, NoReturn, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, NoReturn, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
@@ -159,7 +158,7 @@ def build(cls: type, data: Any, prefix: str = "") -> Any:
     (raises :class:`ConfigError` on an unknown key or a value of the wrong type)."""
     if not isinstance(data, dict):
         raise ConfigError(prefix or "config", f"expected a mapping, found {describe_value(data)}")
-    hints = typing.get_type_hints(cls, include_extras=True)
+    hints = get_type_hints(cls, include_extras=True)
     names = [f.name for f in dataclasses.fields(cls)]
     kwargs = {}
     for key, value in data.items():
@@ -208,13 +207,12 @@ def read_yaml(path: Path, key: str = "--config") -> dict[str, Any]:
 class YamlDumper(yaml.SafeDumper):
     """YAML in block style, except lists of scalars, which stay on one line (``[4, 4]``)."""
 
+    def represent_list(self, data: list[Any]) -> yaml.Node:
+        flow = all(not isinstance(item, (list, dict)) for item in data)
+        return self.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
 
-def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
-    flow = all(not isinstance(item, (list, dict)) for item in data)
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
 
-
-YamlDumper.add_representer(list, _represent_list)
+YamlDumper.add_representer(list, YamlDumper.represent_list)
 
 
 def dump_yaml(data: dict[str, Any], header: str = "") -> str:
