@@ -71,13 +71,15 @@ def main(argv: list[str] | None = None) -> int:
     body = []
     for rule in bf.WEIGHT_RULES:
         rec = [r for rr, _, records in results if rr == rule for r in records]
-        agree, tv, du = zip(*rec, strict=True) if rec else ((), (), ())
-        stats = [
-            f"{statistics.mean(agree):.3f}",
-            f"{statistics.mean(tv):.3f}",
-            f"{statistics.median(du):.3f}",
-        ]
-        body.append([rule, str(len(rec)), *(stats if rec else ["", "", ""])])
+        stats = ["", "", ""]  # a rule that never merged: empty cells
+        if rec:
+            agree, tv, du = zip(*rec, strict=True)
+            stats = [
+                f"{statistics.mean(agree):.3f}",
+                f"{statistics.mean(tv):.3f}",
+                f"{statistics.median(du):.3f}",
+            ]
+        body.append([rule, str(len(rec)), *stats])
     title = (
         f"# Eq. 23 readings: policy change per merge (ball task, {args.seeds} seeds x {args.trials} trials)"
     )
