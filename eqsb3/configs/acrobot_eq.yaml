@@ -3,11 +3,16 @@
 # velocities) would need 4^6 = 4096 functions at the default 4 per axis; instead the basis
 # starts empty (`centers: []`) and growth places a Gaussian where the visited state is more
 # than 1.55 standard deviations from every centre (coverage 0.3; the first one's std per
-# axis from growth.width; each later one takes its nearest neighbour's; about 640 at 50k).
-# Normalized output, initial values 0 (optimistic: every return is negative), T = 3
-# (measured, 3 seeds, greedy at 50k: T = 0.1 -204 / -217 / -190, T = 1 -158 / -145 / -140,
-# T = 3 -121 / -131 / -119, T = 5 and 10 no better). No unification. Issue 11's target,
-# greedy mean return >= -100 within 50k steps, is NOT met: best -100.4 (seed 0, 35k).
+# axis from growth.width; each later one takes its nearest neighbour's; about 670 at 50k).
+# The paper's output U = sum W B (eq. 3, not normalized): far from every centre U falls back
+# to the initial value 0, above every return (the reward is -1 a step), so the greedy and
+# Boltzmann rules are drawn to where the basis is thin. T = 8 (eq. 27), alpha 0.25.
+# Measured (results/classic/screens/, greedy mean over 100 episodes, -100 within 50k steps):
+# the normalized output used before (T 3) on none of seeds 10-12 (screen_acv's base, ending
+# at -154.2) or 0-4 (results/classic/, -132.3); this config on 6 of 6 screen seeds 13-18
+# (screen_ac10: at 44.2k on average, ending at -100.1), T 3 / 6 / 12 on 1 / 4 / 1 of 6,
+# alpha 0.2 with T 6 on 2 of 6 (screen_ac9, screen_ac10). Picked there, among 7 unnormalized
+# variants; the benchmark's seeds 0-4 (held out): results/classic/acrobot/.
 # Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
 env:
   id: Acrobot-v1
@@ -18,11 +23,11 @@ algo:
   kwargs:
     learning_rate: 0.25         # alpha (eq. 10)
     gamma: 0.99                 # discount (eq. 9), the Zoo's DQN's
-    temperature: 3.0            # T of the Boltzmann rule (eq. 27)
+    temperature: 8.0            # T of the Boltzmann rule (eq. 27)
   policy_kwargs:
     basis: gaussian
     centers: []                 # start empty: growth places every function
-    normalize_output: true      # U = sum W B / sum B
+    normalize_output: false     # U = sum W B (eq. 3, the paper's)
     initial_value: 0.0          # optimistic: the reward is -1 a step until the goal
 budget:
   n_timesteps: 50000

@@ -12,7 +12,9 @@
 # evaluated the same way: greedy mean return over the same 100 episodes (seed 50000) every
 # 5k env steps. Output: runs/compare_classic/. The committed run (results/classic/) has
 # mountaincar_eq at its settings before 33d386b; MountainCar's EQ, DQN, QR-DQN and PPO at
-# today's settings, run again in one sweep: results/classic/mountaincar/.
+# today's settings, run again in one sweep: results/classic/mountaincar/. Likewise acrobot_eq
+# (normalized output and T 3 there, before its change; acrobot_eq and DQN at today's settings,
+# run again together: results/classic/acrobot/).
 name: compare_classic
 configs:
   - mountaincar_eq
@@ -52,8 +54,9 @@ configs:
   - cartpole_ppo
   - acrobot_eq
   - config: acrobot_eq                  # 3 x 3 x 3 x 3 x 4 x 4 cells over the whole space
-    label: acrobot_qlearning
-    set: {algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
+    label: acrobot_qlearning            # (acrobot_eq's T and output before: results/classic/)
+    set: {algo.kwargs.temperature: 3.0, algo.policy_kwargs.normalize_output: true,
+          algo.policy_kwargs.basis: rectangular, callbacks.growth.enabled: false,
           callbacks.unification.enabled: false, algo.policy_kwargs.centers: null,
           algo.policy_kwargs.grid: [3, 3, 3, 3, 4, 4]}
   - {config: acrobot_dqn, set: {budget.n_timesteps: 50000}}        # the benchmark's budget
