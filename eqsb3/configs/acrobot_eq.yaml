@@ -3,7 +3,7 @@
 # velocities) would need 4^6 = 4096 functions at the default 4 per axis; instead the basis
 # starts empty (`centers: []`) and growth places a Gaussian where the visited state is more
 # than 1.55 standard deviations from every centre (coverage 0.3; the first one's std per
-# axis from growth.width; each later one takes its nearest neighbour's; about 670 at 50k).
+# axis from growth.width; each later one takes its nearest neighbour's; about 680 at 50k).
 # The paper's output U = sum W B (eq. 3, not normalized): far from every centre U falls back
 # to the initial value 0, above every return (the reward is -1 a step), so the greedy and
 # Boltzmann rules are drawn to where the basis is thin. T = 8 (eq. 27), alpha 0.25.
@@ -12,7 +12,9 @@
 # at -154.2) or 0-4 (results/classic/, -132.3); this config on 6 of 6 screen seeds 13-18
 # (screen_ac10: at 44.2k on average, ending at -100.1), T 3 / 6 / 12 on 1 / 4 / 1 of 6,
 # alpha 0.2 with T 6 on 2 of 6 (screen_ac9, screen_ac10). Picked there, among 7 unnormalized
-# variants; the benchmark's seeds 0-4 (held out): results/classic/acrobot/.
+# variants. On the benchmark's seeds 0-4 (held out, results/classic/acrobot/) only 2 of 5
+# reach -100 within 50k (ending at -105.3 on average, against -132.3 before): issue 11's
+# target (4 of 5) is NOT met.
 # Evaluated greedily on 100 episodes every 5k steps, as the DQN / QR-DQN / PPO configs.
 env:
   id: Acrobot-v1
