@@ -10,6 +10,7 @@ import pytest
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.utils import LinearSchedule
 from toy_envs import Recorder, ScriptedObsEnv, make_walk
 
 from eqsb3 import EQ, RBFPolicy
@@ -72,8 +73,6 @@ def test_rectangular_eq_is_tabular_q_learning(n_envs: int) -> None:
 
 @pytest.mark.parametrize("n_envs", [1, 4])
 def test_a_learning_rate_schedule_is_followed_step_by_step(n_envs: int) -> None:
-    from stable_baselines3.common.utils import LinearSchedule
-
     log: list[tuple] = []
     env = make_vec_env(
         lambda: Recorder(make_walk(max_steps=25, step=0.25, goal=0.5), log), n_envs=n_envs, seed=2
@@ -93,8 +92,6 @@ def test_a_learning_rate_schedule_is_followed_step_by_step(n_envs: int) -> None:
 
 @pytest.mark.parametrize("n_envs", [1, 4])
 def test_a_temperature_schedule_sets_t_before_every_draw(n_envs: int) -> None:
-    from stable_baselines3.common.utils import LinearSchedule
-
     env = make_vec_env(lambda: make_walk(max_steps=25, step=0.25, goal=0.5), n_envs=n_envs, seed=2)
     model = EQ(
         "RBFPolicy", env, temperature=LinearSchedule(2.0, 0.05, 1.0), policy_kwargs=dict(grid=(3, 3)), seed=0
@@ -125,8 +122,6 @@ def test_a_temperature_schedule_sets_t_before_every_draw(n_envs: int) -> None:
 
 
 def test_a_temperature_must_stay_positive() -> None:
-    from stable_baselines3.common.utils import LinearSchedule
-
     env = make_vec_env(lambda: make_walk(), n_envs=1, seed=0)
     with pytest.raises(ValueError, match="temperature must be > 0"):
         EQ("RBFPolicy", env, temperature=LinearSchedule(0.5, 0.0, 1.0))

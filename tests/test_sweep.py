@@ -396,6 +396,10 @@ def test_the_self_organization_screen_and_the_mountaincar_pair() -> None:
         assert algo["policy_kwargs"]["width_scale"] == 1.15
     assert classic["mountaincar_qlearning"]["algo"]["kwargs"]["learning_rate"] == "lin_0.5"
     assert classic["mountaincar_eq"]["algo"]["kwargs"]["temperature"] == "lin_2.0_0.1_0.05"
+    # likewise acrobot_qlearning keeps acrobot_eq's T and output from before d190f89
+    before, now = classic["acrobot_qlearning"]["algo"], classic["acrobot_eq"]["algo"]
+    assert (before["kwargs"]["temperature"], before["policy_kwargs"]["normalize_output"]) == (3.0, True)
+    assert (now["kwargs"]["temperature"], now["policy_kwargs"]["normalize_output"]) == (8.0, False)
 
 
 def test_dry_run_into_a_pipe_closed_early_prints_no_traceback(tmp_path: Path) -> None:
