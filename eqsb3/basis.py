@@ -434,15 +434,35 @@ def merge(
 
 
 # -------------------------------------------------------------------------- growth
-def nearest_basis(x: np.ndarray, centers: np.ndarray, precisions: np.ndarray) -> tuple[int, float]:
+def nearest_basis(
+    x: np.ndarray,
+    centers: np.ndarray,
+    precisions: np.ndarray,
+    diagonal: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[int, float]:
     """The basis function most active at ``x`` and its squared Mahalanobis distance (eq. 15).
 
     :param x: one point, shape (d,)
     :param centers: shape (N, d), N >= 1
     :param precisions: shape (N, d, d)
+    :param diagonal: for diagonal covariances, ``(centers.T, -precisions[:, i, i].T / 2)``, both
+        (d, N): the same distances to the bit as :func:`mahalanobis_sq` (its terms
+        ``(dx_i P_ii) dx_i`` added in the order of ``i``, scaled by -1/2, which is exact), at a
+        fraction of the cost of the (N, d, d) products
     :return: ``(index, d_n^2(x))``; the largest activation ``B_n(x)`` (eq. 5) is ``exp(-d2 / 2)``
     """
-    d2 = mahalanobis_sq(np.asarray(x, dtype=np.float64)[None], centers, precisions)[0]  # eq. 15
+    x = np.asarray(x, dtype=np.float64)
+    if diagonal is None:
+        d2 = mahalanobis_sq(x[None], centers, precisions)[0]  # eq. 15
+    else:
+        centers_t, half_precision_t = diagonal
+        diff = x.reshape(-1, 1) - centers_t
+        terms = np.multiply(diff, half_precision_t)
+        terms *= diff  # -(dx_i P_ii dx_i) / 2
+        total = terms[0].copy()
+        for row in terms[1:]:
+            total += row
+        d2 = -2.0 * total  # eq. 15
     n = int(np.argmin(d2))
     return n, float(d2[n])
 

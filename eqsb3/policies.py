@@ -305,6 +305,12 @@ class RBFPolicy(BasePolicy):
         """The current number of basis functions ``N``."""
         return int(self.centers.shape[0])
 
+    @property
+    def diagonal_axes(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(centers.T, -precisions[:, i, i].T / 2)``, both (d, N), when every covariance is
+        diagonal (:func:`eqsb3.basis.nearest_basis`'s fast path), else None."""
+        return (self._mu_t, self._half_inv_var_t) if self._diagonal else None
+
     def set_basis(self, centers: np.ndarray, covariances: np.ndarray, weights: np.ndarray) -> None:
         """Replace the Gaussian basis (used by the unification stage after a merge or an insertion).
 

@@ -46,6 +46,34 @@ def test_gaussian_and_mahalanobis_by_hand() -> None:
     np.testing.assert_allclose(phi, [[math.exp(-0.5) / total, math.exp(-0.625) / total]])
 
 
+def diagonal_of(centers: np.ndarray, precisions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.ascontiguousarray(centers.T), np.ascontiguousarray(-0.5 * np.einsum("nii->in", precisions))
+
+
+def test_nearest_basis_by_hand_on_both_paths() -> None:
+    # x = (1, 2); centre (0, 0) with sigma (1, 2): d2 = 1 + 1 = 2; centre (1, 1) with sigma
+    # (0.5, 1): d2 = 0 + 1 = 1; centre (3, 2) with sigma (1, 1): d2 = 4 (eq. 15)
+    centers = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 2.0]])
+    precisions = np.linalg.inv(np.stack([np.diag([1.0, 4.0]), np.diag([0.25, 1.0]), np.eye(2)]))
+    x = np.array([1.0, 2.0])
+    assert bf.nearest_basis(x, centers, precisions) == (1, 1.0)
+    assert bf.nearest_basis(x, centers, precisions, diagonal_of(centers, precisions)) == (1, 1.0)
+    far = bf.nearest_basis(np.array([3.0, 3.0]), centers, precisions, diagonal_of(centers, precisions))
+    assert far == (2, 1.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 40), st.integers(1, 7), st.integers(0, 2**32 - 1))
+def test_nearest_basis_diagonal_path_is_the_full_one_to_the_bit(n: int, d: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    centers = rng.normal(size=(n, d)) * rng.uniform(0.1, 10.0)
+    sigma = rng.uniform(0.01, 5.0, size=(n, d))
+    precisions = np.linalg.inv(np.stack([np.diag(s**2) for s in sigma]))
+    x = rng.normal(size=d) * rng.uniform(0.1, 20.0)
+    full = bf.nearest_basis(x, centers, precisions)
+    assert bf.nearest_basis(x, centers, precisions, diagonal_of(centers, precisions)) == full
+
+
 def test_normalized_activations_survive_underflow() -> None:
     d2 = np.array([[4000.0, 4002.0]])  # exp(-2000) underflows to 0 in float64
     assert bf.gaussian_activations(d2).sum() == 0.0
