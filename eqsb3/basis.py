@@ -193,67 +193,6 @@ def sequential_td_update(
     return errors
 
 
-def traced_td_update(
-    w: np.ndarray,
-    traces: np.ndarray,
-    out: np.ndarray,
-    phi: np.ndarray,
-    out_next: np.ndarray,
-    actions: list[int],
-    rewards: list[float],
-    discounts: list[float],
-    alpha: float,
-    trace_discount: float,
-    greedy: list[bool],
-    ends: list[bool],
-    replacing: bool,
-) -> list[float]:
-    """Watkins's Q(lambda) (beyond the paper): eqs. 9-10 with eligibility traces, in place.
-
-    One trace ``e_i`` of the weights' shape per env. For transition ``i``, in order (each sees
-    the weights left by the previous ones)::
-
-        e_i *= gamma * lambda if a_i was greedy in x_i else 0     (Watkins: cut after exploring)
-        e_i[:, a_i] += phi(x_i)   (accumulating)  or  = max(e_i[:, a_i], phi(x_i))  (replacing)
-        td_i = r_i + discount_i * max_k U(x'_i, k) - U(x_i, a_i)                    (eqs. 9, 11)
-        W += alpha * td_i * e_i                                                     (eq. 10)
-        e_i = 0 if the episode ended at x'_i
-
-    With ``lambda = 0`` this is :func:`sequential_td_update`'s rule (not its rounding); with a
-    rectangular basis (``phi`` one-hot) it is tabular Watkins Q(lambda) (Sutton and Barto,
-    1998, fig. 7.14, the trace cut moved to the start of the next update, where the greedy
-    test of the next action is known), replacing traces set to 1.
-
-    :param w: weights ``W_m(a)``, shape (N, K), updated in place
-    :param traces: ``e_i``, shape (n, N, K), updated in place
-    :param out: as :func:`sequential_td_update`'s, shape (n, N); ``phi``, ``out_next`` likewise
-    :param trace_discount: ``gamma * lambda``
-    :param greedy: whether each ``a_i`` was a greedy action of ``U(x_i, .)`` when chosen
-    :param ends: whether each env's episode ended at ``x'_i`` (its trace restarts from 0)
-    :param replacing: replacing (else accumulating) traces
-    :return: the temporal-difference errors ``td_i`` (eq. 9)
-    """
-    errors = []
-    for i, a in enumerate(actions):
-        e = traces[i]
-        if greedy[i]:
-            e *= trace_discount
-        else:
-            e.fill(0.0)
-        column = e[:, a]
-        if replacing:
-            np.maximum(column, phi[i], out=column)
-        else:
-            column += phi[i]
-        q_next, q_cur = out_next[i] @ w, out[i] @ w[:, a]  # eq. 3 at x'_i and at (x_i, a_i)
-        td = rewards[i] + discounts[i] * float(q_next.max()) - float(q_cur)  # eqs. 9, 11
-        w += (alpha * td) * e  # eq. 10 along the trace
-        if ends[i]:
-            e.fill(0.0)
-        errors.append(td)
-    return errors
-
-
 # ------------------------------------------------------------------- action selection
 def log_boltzmann(u: np.ndarray, temperature: float) -> np.ndarray:
     """Log-probabilities of the Boltzmann distribution (eq. 27), computed stably.

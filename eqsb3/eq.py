@@ -6,7 +6,7 @@ import io
 import pathlib
 import warnings
 from collections.abc import Iterable
-from typing import Any, ClassVar, Literal, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch as th
@@ -106,13 +106,6 @@ class EQ(OffPolicyAlgorithm):
         progress after every step, so each action is drawn at the progress of the steps before
         it (the first step of a later ``learn`` call, as SB3's ``alpha``, at the progress where
         the previous call ended)
-    :param trace_decay: ``lambda`` of Watkins's Q(lambda), beyond the paper: eligibility traces
-        spread each TD error back along the episode (0, the paper's: no traces, eqs. 9-10 as
-        they are). A trace is cut after a non-greedy action and at the end of an episode, and
-        starts from 0 at every reset (a new ``learn`` from a reset env, a loaded model); a
-        basis function keeps its trace while it exists unchanged, and a new one (inserted or
-        merged) starts from 0 (:func:`eqsb3.basis.traced_td_update`)
-    :param trace: ``"replacing"`` (``e = max(e, phi)``) or ``"accumulating"`` (``e += phi``) traces
     :param stats_window_size: window size for the rollout logging, specifying the number of
         episodes to average the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -137,8 +130,6 @@ class EQ(OffPolicyAlgorithm):
         learning_rate: float | Schedule = 0.25,
         gamma: float = 0.99,
         temperature: float | Schedule = 0.1,
-        trace_decay: float = 0.0,
-        trace: Literal["replacing", "accumulating"] = "replacing",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -150,10 +141,6 @@ class EQ(OffPolicyAlgorithm):
         ends = (temperature(1.0), temperature(0.0)) if callable(temperature) else (temperature,)
         if not all(t > 0 for t in ends):
             raise ValueError(f"temperature must be > 0 (a schedule: at its start and end), got {ends}")
-        if not 0.0 <= trace_decay <= 1.0:
-            raise ValueError(f"trace_decay must be in [0, 1], got {trace_decay}")
-        if trace not in ("replacing", "accumulating"):
-            raise ValueError(f"trace must be 'replacing' or 'accumulating', not {trace!r}")
         super().__init__(
             policy,
             env,
@@ -177,15 +164,6 @@ class EQ(OffPolicyAlgorithm):
             support_multi_env=True,
         )
         self.temperature: float | Schedule = temperature if callable(temperature) else float(temperature)
-        self.trace_decay = float(trace_decay)
-        self.trace = trace
-        # Q(lambda)'s eligibility traces, one per env (n_envs, N, K), for the basis functions
-        # whose keys (centre and covariance bytes) are _trace_rows, at basis version
-        # _trace_version; None: all 0 (a new episode everywhere). Greedy flags of the latest actions.
-        self._traces: np.ndarray | None = None
-        self._trace_rows: list[bytes] = []
-        self._trace_version = -1
-        self._chosen_greedy: list[bool] = []
         self._temperature_schedule: Schedule | None = None  # set up from a callable temperature
         self._td_abs_sum = 0.0
         self._td_count = 0
@@ -244,10 +222,6 @@ class EQ(OffPolicyAlgorithm):
             "_gumbel_next",
             "_chosen_u",
             "_chosen_weights",
-            "_chosen_greedy",
-            "_traces",
-            "_trace_rows",
-            "_trace_version",
             "_temperature_schedule",
             "_last_obs",
             "_last_original_obs",
@@ -397,10 +371,6 @@ class EQ(OffPolicyAlgorithm):
         # U(x, .) is also the first term of this step's TD errors: kept with the weights it saw
         self._chosen_u, self._chosen_weights = u.tolist(), policy.w_np.tobytes()
         action = policy.select_actions(u, deterministic=False, gumbel=self._next_gumbel(u.shape))
-        if self.trace_decay > 0.0:  # Watkins's Q(lambda) cuts the trace after a non-greedy action
-            self._chosen_greedy = [
-                row[a] == max(row) for row, a in zip(self._chosen_u, action.tolist(), strict=True)
-            ]
         return action, action
 
     def _next_gumbel(self, shape: tuple[int, ...]) -> np.ndarray:
@@ -468,53 +438,20 @@ class EQ(OffPolicyAlgorithm):
                     tb, tphi = policy.features(np.asarray(terminal, dtype=np.float64).reshape(1, -1))
                     b_next[i], phi_next[i] = tb[0], tphi[0]
         out, out_next = (phi, phi_next) if policy.normalize_output else (b, b_next)
-        actions = (buffer_action if buffer_action.ndim == 1 else buffer_action.reshape(-1)).tolist()
-        alpha = float(self.lr_schedule(self._current_progress_remaining))
-        if self.trace_decay > 0.0:
-            traces, trace_discount = self._traces_now(len(actions)), self.gamma * self.trace_decay
-            args = (alpha, trace_discount, self._chosen_greedy, dones.tolist(), self.trace == "replacing")
-            td = bf.traced_td_update(
-                policy.w_np, traces, out, phi, out_next, actions, reward.tolist(), discounts, *args
-            )
-        else:
-            td = bf.sequential_td_update(
-                policy.w_np, out, phi, out_next, actions, reward.tolist(), discounts, alpha, q_cur
-            )
+        td = bf.sequential_td_update(
+            policy.w_np,
+            out,
+            phi,
+            out_next,
+            (buffer_action if buffer_action.ndim == 1 else buffer_action.reshape(-1)).tolist(),
+            reward.tolist(),
+            discounts,
+            float(self.lr_schedule(self._current_progress_remaining)),
+            q_cur,
+        )
         self._td_abs_sum += sum(map(abs, td))
         self._td_count += len(td)
         self._n_updates += len(td)
-
-    def _traces_now(self, n_envs: int) -> np.ndarray:
-        """The eligibility traces, (n_envs, N, K), for the current basis: a function that still
-        exists unchanged (same centre and covariance) keeps its row, a new one starts from 0."""
-        policy = self.policy
-        if self._traces is not None and self._trace_version == policy.version:
-            return self._traces
-        rows = [mu.tobytes() + cov.tobytes() for mu, cov in zip(policy.mu_np, policy.cov_np, strict=True)]
-        traces = np.zeros((n_envs, len(rows), policy.n_actions))
-        if self._traces is not None and self._traces.shape[0] == n_envs:
-            n_old = len(self._trace_rows)
-            if rows[:n_old] == self._trace_rows:  # functions appended (growth): the rest keep theirs
-                traces[:, :n_old] = self._traces
-            else:
-                old = {key: k for k, key in enumerate(self._trace_rows)}
-                for k, key in enumerate(rows):
-                    if key in old:
-                        traces[:, k] = self._traces[:, old[key]]
-        self._traces, self._trace_rows, self._trace_version = traces, rows, policy.version
-        return traces
-
-    def _setup_learn(
-        self,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        reset_num_timesteps: bool = True,
-        tb_log_name: str = "run",
-        progress_bar: bool = False,
-    ) -> tuple[int, BaseCallback]:
-        if reset_num_timesteps or self._last_obs is None:  # SB3 resets the env: new episodes
-            self._traces = None
-        return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
 
     def collect_rollouts(
         self,
