@@ -1,5 +1,5 @@
 # The sweep as run; repeat (or resume) it with
-# python -m eqsb3.sweep --config /work/bench/acb/runs/compare_acrobot/sweep.yaml --log-dir /work/bench/acb/runs
+# python -m eqsb3.sweep --config /work/bench/acb2/runs/compare_acrobot/sweep.yaml --log-dir /work/bench/acb2/runs
 name: compare_acrobot
 configs:
 - config: acrobot_eq
