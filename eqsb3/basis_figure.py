@@ -17,7 +17,7 @@ from matplotlib.patches import Ellipse, Patch
 from eqsb3.policies import RBFPolicy
 
 _GRID = 121  # resolution of the greedy-action map (points per axis) ...
-_MAP_EVALUATIONS = 4_000_000  # ... fewer when points x functions exceed this (hundreds of functions)
+_MAP_EVALUATIONS = 1_000_000  # ... fewer when points x functions exceed this (over 68 functions)
 
 
 def plot_basis_allocation(
