@@ -386,8 +386,9 @@ def nearest_basis(
     :param precisions: shape (N, d, d)
     :param diagonal: for diagonal covariances, ``(centers.T, -precisions[:, i, i].T / 2)``, both
         (d, N): the same distances to the bit as :func:`mahalanobis_sq` (its terms
-        ``(dx_i P_ii) dx_i`` added in the order of ``i``, scaled by -1/2, which is exact), at a
-        fraction of the cost of the (N, d, d) products
+        ``(dx_i P_ii) dx_i`` added in the order of ``i``, scaled by -1/2, which is exact unless
+        a term is subnormal, i.e. x within ~1e-154 standard deviations of a centre, where
+        both give an activation of 1), at a fraction of the cost of the (N, d, d) products
     :return: ``(index, d_n^2(x))``; the largest activation ``B_n(x)`` (eq. 5) is ``exp(-d2 / 2)``
     """
     x = np.asarray(x, dtype=np.float64)

@@ -86,6 +86,24 @@ def test_coverage_and_error_rules_by_hand() -> None:
     assert not capped.wants(policy, np.array([9.0]))
 
 
+def test_growth_measures_correlated_gaussians_in_their_own_metric() -> None:
+    """Function 0 at (0, 0) with covariance [[1, .9], [.9, 1]], function 1 at (2, 2) with I.
+    At x = (1, 1): d0^2 = (1, 1) inv(C0) (1, 1) = 2 / 1.9 = 1.0526 (eq. 15), d1^2 = 2. With the
+    diagonal of C0 alone d0^2 would be 2 too: only the full metric finds x covered (0.5 < e^-0.526)."""
+    kwargs = dict(centers=[[0.0, 0.0], [2.0, 2.0]], covariances=[[[1.0, 0.9], [0.9, 1.0]], np.eye(2)])
+    policy = EQ("RBFPolicy", "MountainCar-v0", policy_kwargs=kwargs, seed=0).policy  # a 2-D space
+    assert policy.diagonal_axes is None  # not diagonal: growth takes the full path
+    assert bf.nearest_basis(np.array([1.0, 1.0]), policy.mu_np, policy.precisions) == pytest.approx(
+        (0, 2.0 / 1.9)
+    )
+    assert not Growth(coverage=0.5).wants(policy, np.array([1.0, 1.0]))
+    # once diagonal, the fast path's arrays are the new basis's, (d, N)
+    policy.set_basis(policy.mu_np[::-1], np.stack([np.eye(2), np.diag([4.0, 0.25])]), policy.w_np)
+    mu_t, half_precision_t = policy.diagonal_axes
+    np.testing.assert_array_equal(mu_t, [[2.0, 0.0], [2.0, 0.0]])
+    np.testing.assert_array_equal(half_precision_t, [[-0.5, -0.125], [-0.5, -2.0]])
+
+
 OPTIMISTIC = dict(normalize_output=True, initial_value=1.0)
 
 

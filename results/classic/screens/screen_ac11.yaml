@@ -1,5 +1,5 @@
-# Watkins's Q(lambda) (EQ's trace_decay / trace) exists at commit d975379 only (reverted since: it did
-# not earn its place, README.md here); run this screen from a checkout of d975379.
+# Watkins's Q(lambda) (EQ's trace_decay / trace) exists at commits d975379 and 74cb590 only (removed
+# at 8e39b70: it did not earn its place, README.md here); run this screen from a checkout of d975379.
 name: screen_ac11
 configs:
   - {config: acrobot_eq, label: tr09_a01_T8, set: {algo.kwargs.trace_decay: 0.9, algo.kwargs.learning_rate: 0.1}}

@@ -1,5 +1,5 @@
-# Watkins's Q(lambda) (EQ's trace_decay / trace) exists at commit d975379 only (reverted since: it did
-# not earn its place, README.md here); run this screen from a checkout of d975379.
+# Watkins's Q(lambda) (EQ's trace_decay / trace) exists at commits d975379 and 74cb590 only (removed
+# at 8e39b70: it did not earn its place, README.md here); run this screen from a checkout of d975379.
 name: screen_mc12
 configs:
   - {config: mountaincar_eq, label: base}
