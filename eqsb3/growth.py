@@ -103,7 +103,7 @@ class Growth:
         if self.max_basis is not None and policy.n_basis >= self.max_basis:
             return False
         if policy.n_basis > 0:
-            _, d2 = bf.nearest_basis(x, policy.mu_np, policy.precisions, policy.diagonal_axes)
+            _, d2 = policy.nearest_basis(x)
             if not np.exp(-0.5 * d2) < self.coverage:  # eq. 5: the largest activation at x
                 return False
         if self.error_factor > 0.0 and td is not None and self.n_errors > 0:
@@ -131,7 +131,7 @@ class Growth:
         """
         x = np.asarray(x, dtype=np.float64).reshape(-1)
         if policy.n_basis > 0:
-            n, _ = bf.nearest_basis(x, policy.mu_np, policy.precisions, policy.diagonal_axes)
+            n, _ = policy.nearest_basis(x)
             cov = policy.cov_np[n].copy()
             u = policy.q_values(x[None])[0]
         else:

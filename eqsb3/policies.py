@@ -311,6 +311,11 @@ class RBFPolicy(BasePolicy):
         diagonal (:func:`eqsb3.basis.nearest_basis`'s fast path), else None."""
         return (self._mu_t, self._half_inv_var_t) if self._diagonal else None
 
+    def nearest_basis(self, x: np.ndarray) -> tuple[int, float]:
+        """The function most active at ``x`` (shape (d,)) and its squared Mahalanobis distance
+        (eq. 15): :func:`eqsb3.basis.nearest_basis` on this basis, by its fast path when diagonal."""
+        return bf.nearest_basis(x, self.mu_np, self.precisions, self.diagonal_axes)
+
     def set_basis(self, centers: np.ndarray, covariances: np.ndarray, weights: np.ndarray) -> None:
         """Replace the Gaussian basis (used by the unification stage after a merge or an insertion).
 
